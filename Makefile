@@ -1,0 +1,32 @@
+# Every target installs the virtual environment first when it is missing or
+# older than pyproject.toml.
+PYTHON ?= python3.11
+VENV := .venv
+PY := $(VENV)/bin/python
+SUBMISSIONS ?= examples/submissions
+OUT ?= grades
+JOBS ?=
+
+.PHONY: install test grade check solved
+
+install: $(VENV)/.installed
+
+$(VENV)/.installed: pyproject.toml
+	@command -v $(PYTHON) >/dev/null || { echo "$(PYTHON) not found: install Python 3.11 or run make PYTHON=python3"; exit 1; }
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[test]'
+	$(PY) -m ipykernel install --sys-prefix --name python3 >/dev/null
+	touch $@
+
+test: install
+	MPLBACKEND=Agg $(PY) -m pytest
+
+grade: install
+	$(PY) -m autograder grade $(SUBMISSIONS) --out $(OUT) $(if $(JOBS),--jobs $(JOBS))
+
+check: install
+	$(PY) -m autograder check $(NB)
+
+solved: install
+	$(PY) -m autograder assign solved build/solved

@@ -1,0 +1,1 @@
+"""Autograder for the Chapter 2 exercises."""
