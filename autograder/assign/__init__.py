@@ -1,0 +1,1 @@
+"""Building the versions of the notebooks that are handed out or checked: solved copies."""

@@ -1,0 +1,68 @@
+"""Argument parsing for the autograder's commands; each command's work lives in its own package."""
+import argparse
+import sys
+
+
+def _assign(args):
+    from .assign.solved import build_solved
+    for path in build_solved(args.out):
+        print(path)
+    return 0
+
+
+def _grade(args):
+    from pathlib import Path
+
+    from .grade.batch import grade_all
+    submissions = Path(args.submissions)
+    if not submissions.is_dir():
+        print(f"error: {submissions} is not a folder of submissions", file=sys.stderr)
+        return 2
+    if args.jobs is not None and args.jobs < 1:
+        print("error: --jobs must be at least 1", file=sys.stderr)
+        return 2
+    rows = grade_all(submissions, args.out, jobs=args.jobs, regrade=args.regrade)
+    print(f"graded {len(rows)} submissions into {Path(args.out) / 'grades.csv'}")
+    return 0
+
+
+def build_parser():
+    """The parser for every subcommand.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+    """
+    parser = argparse.ArgumentParser(prog="python -m autograder",
+                                     description="Chapter 2 exercises: build, grade and check notebooks.")
+    commands = parser.add_subparsers(dest="command", required=True)
+
+    assign = commands.add_parser("assign", help="build the versions of the notebooks that are handed out")
+    assign.add_argument("what", choices=["solved"], help="solved: every stub replaced by the reference")
+    assign.add_argument("out", help="folder to write into (mirrors the repository layout)")
+    assign.set_defaults(run=_assign)
+
+    grade = commands.add_parser("grade", help="grade a folder of submissions")
+    grade.add_argument("submissions", help="folder holding one folder per student")
+    grade.add_argument("--out", default="grades", help="where grades.csv and per-student results go")
+    grade.add_argument("--jobs", type=int, default=None, help="students graded at once (default: cores)")
+    grade.add_argument("--regrade", action="store_true",
+                       help="grade again students whose current results are already there")
+    grade.set_defaults(run=_grade)
+    return parser
+
+
+def main(argv=None):
+    """Run one command and return its exit status.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments (default: ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+    """
+    args = build_parser().parse_args(argv)
+    return args.run(args)

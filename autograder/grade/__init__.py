@@ -1,0 +1,1 @@
+"""Grading: run the hidden tests of each notebook against a student's definitions."""

@@ -1,0 +1,153 @@
+"""Grade a folder of submissions in parallel, resuming where an interrupted run stopped."""
+import concurrent.futures
+import hashlib
+import json
+import multiprocessing
+import os
+import sys
+import time
+import traceback
+from functools import lru_cache
+from pathlib import Path
+
+from ..catalog import NOTEBOOKS, REPO_ROOT
+from .report import grades_csv, results_json, write_atomic, write_results
+
+
+@lru_cache(maxsize=None)
+def grader_version():
+    """Digest of the grader's and the reference's code: results of another version are stale."""
+    digest = hashlib.sha256()
+    for package in ("autograder", "solutions"):
+        for path in sorted((REPO_ROOT / package).rglob("*.py")):
+            digest.update(path.relative_to(REPO_ROOT).as_posix().encode())
+            digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def fingerprint(folder):
+    """Digest of a submission's graded notebooks and of the grader's version.
+
+    Parameters
+    ----------
+    folder : pathlib.Path
+
+    Returns
+    -------
+    str
+    """
+    digest = hashlib.sha256(grader_version().encode())
+    for nb in NOTEBOOKS:
+        path = folder / nb.filename
+        digest.update(nb.filename.encode())
+        try:
+            digest.update(path.read_bytes() if path.is_file() else b"<missing>")
+        except OSError:
+            digest.update(b"<unreadable>")
+    return digest.hexdigest()
+
+
+def student_folders(submissions):
+    """The student folders of a submissions folder, sorted by name (hidden ones skipped)."""
+    return sorted((p for p in Path(submissions).iterdir() if p.is_dir() and not p.name.startswith(".")),
+                  key=lambda p: p.name)
+
+
+def _previous(path):
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+
+
+def grade_one(folder, out_dir):
+    """Grade one student and write their results.json; returns (student, document).
+
+    A failure of the grader itself is recorded in the document (score 0, no
+    fingerprint, so the next run tries again) rather than stopping the batch.
+    """
+    from .runner import grade_submission  # imported in the worker process only
+    folder, out_dir = Path(folder), Path(out_dir)
+    started = time.monotonic()
+    try:
+        notebooks = grade_submission(folder)
+        document = results_json(notebooks, fingerprint(folder), time.monotonic() - started)
+    except Exception:
+        document = _internal_error(traceback.format_exc())
+    write_results(out_dir / folder.name / "results.json", document)
+    return folder.name, document
+
+
+def _internal_error(trace):
+    sys.stderr.write(trace)
+    return {"score": 0.0, "execution_time": 0.0, "visibility": "visible", "tests": [],
+            "output": "The grader failed on this submission; ask the instructor to grade it again.",
+            "extra_data": {"fingerprint": None, "internal_error": trace.splitlines()[-1],
+                           "notebooks": {nb.stem: {"score": 0.0, "max_score": 0.0, "submitted": False}
+                                         for nb in NOTEBOOKS}}}
+
+
+class Progress:
+    """A one-line progress bar on a terminal, one line per student elsewhere."""
+
+    def __init__(self, total, stream=sys.stderr):
+        self.total, self.done, self.stream = total, 0, stream
+        self.tty = stream.isatty()
+        self.started = time.monotonic()
+
+    def step(self, student, document, skipped=False):
+        self.done += 1
+        width = 30
+        filled = width * self.done // max(self.total, 1)
+        score = f"{document['score']:.2f}"
+        note = " (unchanged, kept)" if skipped else ""
+        line = (f"[{'#' * filled}{'.' * (width - filled)}] {self.done}/{self.total} "
+                f"{student}: {score}{note}  {time.monotonic() - self.started:.0f}s")
+        self.stream.write(("\r" + line.ljust(100)) if self.tty else line + "\n")
+        if self.tty and self.done == self.total:
+            self.stream.write("\n")
+        self.stream.flush()
+
+
+def grade_all(submissions, out_dir, jobs=None, regrade=False):
+    """Grade every student folder of ``submissions`` into ``out_dir``.
+
+    Parameters
+    ----------
+    submissions : str or pathlib.Path
+        ``SUBMISSIONS/<student>/<notebook>.ipynb``.
+    out_dir : str or pathlib.Path
+    jobs : int, optional
+        Students graded at once (default: the machine's cores).
+    regrade : bool
+        Grade again the students whose results are already there and current.
+
+    Returns
+    -------
+    list of (str, dict)
+        Student and results document, sorted by student.
+    """
+    out_dir = Path(out_dir)
+    folders = student_folders(submissions)
+    jobs = max(1, jobs or os.cpu_count() or 1)
+    progress = Progress(len(folders))
+    rows, todo = [], []
+    for folder in folders:
+        previous = None if regrade else _previous(out_dir / folder.name / "results.json")
+        if previous and previous.get("extra_data", {}).get("fingerprint") == fingerprint(folder):
+            rows.append((folder.name, previous))
+            progress.step(folder.name, previous, skipped=True)
+        else:
+            todo.append(folder)
+    if todo:
+        context = multiprocessing.get_context("spawn")
+        with concurrent.futures.ProcessPoolExecutor(max_workers=min(jobs, len(todo)),
+                                                    mp_context=context) as pool:
+            futures = [pool.submit(grade_one, folder, out_dir) for folder in todo]
+            for future in concurrent.futures.as_completed(futures):
+                student, document = future.result()
+                rows.append((student, document))
+                progress.step(student, document)
+    rows.sort(key=lambda row: row[0])
+    write_atomic(out_dir / "grades.csv", grades_csv(rows))
+    return rows

@@ -1,0 +1,82 @@
+"""The reference code a test's sandbox needs: the other graded functions, as plain source."""
+import ast
+import functools
+import importlib
+import inspect
+
+from ..notebooks.extract import extract_definitions
+from ..notebooks.read import CodeCell
+from ..notebooks.source import node_source
+
+
+@functools.lru_cache(maxsize=None)
+def module_source(module_name):
+    return inspect.getsource(importlib.import_module(module_name))
+
+
+@functools.lru_cache(maxsize=None)
+def _functions(module_name):
+    tree = ast.parse(module_source(module_name))
+    return {node.name: node for node in tree.body if isinstance(node, ast.FunctionDef)}
+
+
+def dependencies(notebook, function):
+    """Graded functions that the reference ``function`` calls, directly or not.
+
+    Parameters
+    ----------
+    notebook : autograder.catalog.Notebook
+    function : str
+
+    Returns
+    -------
+    set of str
+        Never contains ``function`` itself.
+    """
+    functions = _functions(notebook.reference)
+    graded = set(notebook.graded)
+    found, todo = set(), [function]
+    while todo:
+        node = functions.get(todo.pop())
+        if node is None:
+            continue
+        for name in {n.id for n in ast.walk(node) if isinstance(n, ast.Name)} & graded:
+            if name not in found and name != function:
+                found.add(name)
+                todo.append(name)
+    return found
+
+
+def reference_chunks(notebook, names):
+    """The reference module's imports, constants and the named functions, as sandbox chunks.
+
+    Parameters
+    ----------
+    notebook : autograder.catalog.Notebook
+    names : set of str
+
+    Returns
+    -------
+    list of dict
+    """
+    if not names:
+        return []
+    cells = [CodeCell(index=0, source=module_source(notebook.reference))]
+    return [chunk_dict(c) for c in extract_definitions(cells, only=set(names)).chunks]
+
+
+def given_chunks(notebook):
+    """The given functions' reference source, to run in the student's namespace."""
+    functions = _functions(notebook.reference)
+    source = module_source(notebook.reference)
+    chunks = []
+    for name in notebook.given:
+        node = functions[name]
+        chunks.append({"cell": 0, "line": 1, "names": [name], "source": node_source(source, node)})
+    return chunks
+
+
+def chunk_dict(chunk):
+    """A :class:`autograder.notebooks.extract.Chunk` as the sandbox's plain data."""
+    return {"cell": chunk.cell, "line": chunk.line, "names": sorted(chunk.names),
+            "source": chunk.source}

@@ -1,0 +1,101 @@
+"""Write grading results: ``OUT/<student>/results.json`` (Gradescope's schema) and ``OUT/grades.csv``.
+
+Every file is written to a temporary name beside its target and renamed into
+place, so a reader (or a batch killed halfway) never sees half a file.
+"""
+import csv
+import io
+import json
+import os
+import tempfile
+from pathlib import Path
+
+from ..catalog import NOTEBOOKS
+
+
+def write_atomic(path, text):
+    """Replace ``path`` with ``text`` in one step.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+    text : str
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="") as handle:
+            handle.write(text)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def results_json(notebooks, fingerprint, seconds):
+    """Gradescope's results document for one student.
+
+    Parameters
+    ----------
+    notebooks : list of autograder.grade.runner.NotebookResult
+    fingerprint : str
+        Digest of the submission's graded files (used to resume a batch).
+    seconds : float
+        Grading time.
+
+    Returns
+    -------
+    dict
+    """
+    tests = [{"name": t.name, "score": t.score, "max_score": t.max_score,
+              "status": "passed" if t.passed else "failed", "output": t.output,
+              "visibility": "visible"}
+             for nb in notebooks for t in nb.tests]
+    notes = [f"{nb.stem}: {note}" for nb in notebooks for note in nb.notes]
+    return {
+        "score": round(sum(nb.score for nb in notebooks), 4),
+        "execution_time": round(seconds, 1),
+        "output": "\n".join(notes) if notes else "All notebooks were read.",
+        "visibility": "visible",
+        "stdout_visibility": "hidden",
+        "tests": tests,
+        "extra_data": {"fingerprint": fingerprint,
+                       "notebooks": {nb.stem: {"score": nb.score, "max_score": nb.max_score,
+                                               "submitted": nb.submitted} for nb in notebooks}},
+    }
+
+
+def grades_csv(rows):
+    """The class's grades.csv text.
+
+    Parameters
+    ----------
+    rows : list of (str, dict)
+        Student name and their results document, in any order.
+
+    Returns
+    -------
+    str
+        Header ``student,<stems...>,total,max_total``; one row per student, sorted.
+    """
+    out = io.StringIO()
+    writer = csv.writer(out, lineterminator="\n")
+    writer.writerow(["student", *(nb.stem for nb in NOTEBOOKS), "total", "max_total"])
+    for student, document in sorted(rows, key=lambda row: row[0]):
+        per = document["extra_data"]["notebooks"]
+        writer.writerow([student, *(_number(per[nb.stem]["score"]) for nb in NOTEBOOKS),
+                         _number(document["score"]),
+                         _number(sum(per[nb.stem]["max_score"] for nb in NOTEBOOKS))])
+    return out.getvalue()
+
+
+def _number(x):
+    return f"{x:.2f}"
+
+
+def write_results(path, document):
+    """Write one results.json atomically."""
+    write_atomic(path, json.dumps(document, indent=1, sort_keys=False) + "\n")

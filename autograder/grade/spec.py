@@ -1,0 +1,84 @@
+"""The vocabulary of the declarative test specifications in ``autograder/specs``.
+
+A test names the graded function it is about, the calls to make in the
+student's namespace, how many points it is worth, one sentence saying what it
+checks, and a check that turns the student's results (beside the reference's)
+into a fraction of the points and a message.
+"""
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True)
+class Result:
+    """An argument that is the result of an earlier call of the same test.
+
+    Parameters
+    ----------
+    call : int
+        Index of the earlier call.
+    item : tuple of int
+        Indices into that result (e.g. ``(0,)`` for the first returned item).
+    """
+
+    call: int
+    item: tuple = ()
+
+
+@dataclass(frozen=True)
+class Call:
+    """One call of a function, in the student's namespace and, for comparison, the reference's.
+
+    Parameters
+    ----------
+    function : str
+    args : tuple
+        Plain values (numbers, arrays, strings...) or :class:`Result`.
+    kwargs : dict
+    """
+
+    function: str
+    args: tuple = ()
+    kwargs: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Score:
+    """A check's verdict: the fraction of the points earned and what to tell the student."""
+
+    fraction: float
+    message: str = ""
+
+
+@dataclass(frozen=True)
+class Test:
+    """One hidden test.
+
+    Parameters
+    ----------
+    function : str
+        The graded function the test is about (its points go to that function).
+    name : str
+        Short name, unique within the function; the full test name is
+        ``<notebook stem>::<function>::<name>``.
+    what : str
+        One sentence for the student: what is checked.
+    points : float
+    calls : tuple of Call
+    check : callable
+        ``check(outcome) -> Score`` with an :class:`autograder.grade.outcome.Outcome`.
+    isolated : bool
+        When true, every other graded function the tested one uses is the
+        reference's, so that a mistake elsewhere costs nothing here. When
+        false, the student's own chain runs end to end.
+    timeout : float
+        Seconds each call may take.
+    """
+
+    function: str
+    name: str
+    what: str
+    points: float
+    calls: tuple
+    check: object
+    isolated: bool = True
+    timeout: float = 30.0

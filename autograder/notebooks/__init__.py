@@ -1,0 +1,1 @@
+"""Reading notebooks and taking code out of them, without running anything."""

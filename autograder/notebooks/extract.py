@@ -1,0 +1,117 @@
+"""Take a student's definitions out of a notebook without running its demonstration cells.
+
+What is kept, in notebook order: imports, function and class definitions, and
+the module-level assignments (constants, lambdas) that the kept definitions
+read, directly or through other kept assignments. Everything else (calls,
+plots, solver runs) is left out. A cell that does not parse loses only what it
+defines; when a name is defined twice, the later definition wins, as it would
+in a top-to-bottom run, because the chunks run in order.
+"""
+import ast
+from dataclasses import dataclass, field
+
+from .source import defined_names, global_reads, node_source, parse_cell
+
+_IMPORTS = (ast.Import, ast.ImportFrom)
+_DEFINITIONS = (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef) + _IMPORTS
+
+
+@dataclass(frozen=True)
+class Chunk:
+    """One top-level statement to run in the student's namespace.
+
+    Parameters
+    ----------
+    cell : int
+        Index of the notebook cell it comes from.
+    line : int
+        Its first line within that cell.
+    names : frozenset of str
+        Names it binds.
+    source : str
+        Its source text.
+    """
+
+    cell: int
+    line: int
+    names: frozenset
+    source: str
+
+
+@dataclass
+class Extraction:
+    """The student's definitions, and what could not be taken.
+
+    Parameters
+    ----------
+    chunks : list of Chunk
+        Statements to run, in notebook order.
+    problems : list of str
+        One sentence per cell that could not be used, for the feedback.
+    """
+
+    chunks: list = field(default_factory=list)
+    problems: list = field(default_factory=list)
+
+    @property
+    def names(self):
+        """Every name some chunk defines."""
+        return set().union(*(c.names for c in self.chunks)) if self.chunks else set()
+
+
+def _is_plain_assignment(node):
+    if isinstance(node, ast.Assign):
+        targets = node.targets
+    elif isinstance(node, ast.AnnAssign) and node.value is not None:
+        targets = [node.target]
+    else:
+        return False
+    return all(isinstance(n, (ast.Name, ast.Tuple, ast.List, ast.Load, ast.Store))
+               for t in targets for n in ast.walk(t))
+
+
+def extract_definitions(cells, only=None):
+    """The definitions a notebook's code cells make, ready to run elsewhere.
+
+    Parameters
+    ----------
+    cells : list of autograder.notebooks.read.CodeCell
+    only : set of str, optional
+        Keep only these functions and classes (with the imports, and the
+        assignments they read); default: all of them.
+
+    Returns
+    -------
+    Extraction
+    """
+    candidates = []  # (chunk, is_definition, names read)
+    problems = []
+    for number, cell in enumerate(cells, start=1):
+        tree, text, error = parse_cell(cell.source)
+        if error is not None:
+            problems.append(
+                f"code cell {number} has a syntax error (line {error.lineno}: {error.msg}); "
+                "nothing it defines could be graded")
+            continue
+        for node in tree.body:
+            is_definition = isinstance(node, _DEFINITIONS)
+            if is_definition or _is_plain_assignment(node):
+                names = frozenset(defined_names(node))
+                if is_definition and only is not None and not isinstance(node, _IMPORTS) \
+                        and not names & only:
+                    continue
+                source = node_source(text, node)
+                chunk = Chunk(cell=cell.index, line=node.lineno, names=names, source=source)
+                candidates.append((chunk, is_definition, global_reads(source)))
+
+    needed = set().union(*(used for _, is_def, used in candidates if is_def)) if candidates else set()
+    kept = {i for i, (_, is_def, _) in enumerate(candidates) if is_def}
+    grew = True
+    while grew:
+        grew = False
+        for i, (chunk, _, used) in enumerate(candidates):
+            if i not in kept and chunk.names & needed:
+                kept.add(i)
+                needed |= used
+                grew = True
+    return Extraction(chunks=[candidates[i][0] for i in sorted(kept)], problems=problems)

@@ -1,0 +1,169 @@
+"""The sandbox side: a zygote that imports the numerical libraries once, then forks
+one child per batch of cases; each child loads the student's code and runs the calls.
+
+It runs as a script (``python -I -S inside.py``) beside ``wire.py`` only, with
+the third-party site-packages on its path and neither the grader nor the
+solutions package importable. It reports nothing but plain data: the values
+the student's functions returned, as JSON lines.
+"""
+import io
+import json
+import os
+import signal
+import socket
+import sys
+import traceback
+
+PRELOAD = ("numpy", "scipy.integrate", "scipy.optimize", "scipy.linalg", "jax", "jax.numpy",
+           "jax.experimental.ode", "matplotlib", "matplotlib.pyplot")
+BLOCKED = ("solutions", "autograder")
+
+
+class _BlockGraderImports:
+    """Meta-path finder that refuses the grader's own packages."""
+
+    @staticmethod
+    def find_spec(name, path=None, target=None):
+        if name.split(".")[0] in BLOCKED:
+            raise ModuleNotFoundError(f"No module named {name!r}")
+        return None
+
+
+def _preload():
+    import importlib
+    for name in PRELOAD:
+        try:
+            importlib.import_module(name)
+        except Exception:  # a missing optional library only costs the students who use it
+            pass
+
+
+def _read_all(fd):
+    chunks = []
+    while True:
+        data = os.read(fd, 1 << 16)
+        if not data:
+            break
+        chunks.append(data)
+    os.close(fd)
+    return b"".join(chunks)
+
+
+def _describe(exc):
+    """Exception type and a one-line message, short."""
+    text = str(exc).strip().splitlines()
+    return {"type": type(exc).__name__[:100], "message": (text[0] if text else "")[:300]}
+
+
+def _student_frame(exc):
+    """Where in the student's code the exception was raised (cell and line), if there."""
+    for frame in reversed(traceback.extract_tb(exc.__traceback__)):
+        if frame.filename.startswith("<cell"):
+            return f"{frame.filename[1:-1]}, line {frame.lineno}"
+    return None
+
+
+def _load(chunks, namespace, filename):
+    problems = []
+    for chunk in chunks:
+        name = filename.format(cell=chunk["cell"] + 1)
+        try:
+            code = compile("\n" * (chunk["line"] - 1) + chunk["source"], name, "exec")
+            exec(code, namespace)
+        except BaseException as exc:  # SystemExit too: a definition must not end the batch
+            problems.append({"names": chunk["names"], **_describe(exc)})
+    return problems
+
+
+def _resolve(arg, results):
+    if isinstance(arg, dict) and "result_of" in arg:
+        value = results[arg["result_of"]]
+        for i in arg.get("item", []):
+            value = value[i]
+        return value
+    return arg
+
+
+def _run_child(payload, results_fd):
+    from wire import decode, dumps, encode  # after the fork: the zygote imported it already
+
+    out = os.fdopen(results_fd, "wb", buffering=0)
+
+    def send(message):
+        out.write(dumps(message))
+
+    reference = {"__name__": "reference"}
+    _load(payload["reference"], reference, "<reference>")
+    student = {"__name__": "__main__"}
+    send({"event": "loaded", "problems": _load(payload["student"], student, "<cell {cell}>")})
+    for name in payload.get("from_reference", []):
+        if name in reference:
+            student[name] = reference[name]
+    _load(payload.get("given", []), student, "<given>")
+
+    for case in payload["cases"]:
+        results = []
+        for call in case["calls"]:
+            function = student.get(call["function"])
+            if not callable(function):
+                send({"event": "result", "status": "missing"})
+                results.append(None)
+                continue
+            try:
+                args = [_resolve(decode(a), results) for a in call["args"]]
+                kwargs = {k: _resolve(decode(v), results) for k, v in call.get("kwargs", {}).items()}
+                value = function(*args, **kwargs)
+                results.append(value)
+                send({"event": "result", "status": "ok", "value": encode(value)})
+            except BaseException as exc:
+                results.append(None)
+                send({"event": "result", "status": "error", "where": _student_frame(exc),
+                      **_describe(exc)})
+        send({"event": "case_done"})
+    out.close()
+
+
+def _child(payload_fd, results_fd, output_fd, control):
+    control.close()
+    os.setsid()
+    signal.signal(signal.SIGCHLD, signal.SIG_DFL)
+    devnull = os.open(os.devnull, os.O_RDONLY)
+    os.dup2(devnull, 0)
+    os.dup2(output_fd, 1)
+    os.dup2(output_fd, 2)
+    sys.stdout = io.TextIOWrapper(os.fdopen(1, "wb", buffering=0), write_through=True)
+    sys.stderr = sys.stdout
+    payload = json.loads(_read_all(payload_fd))
+    os.chdir(payload["workdir"])
+    try:
+        _run_child(payload, results_fd)
+    finally:
+        os._exit(0)
+
+
+def main():
+    control = socket.socket(fileno=int(sys.argv[1]))
+    sys.path[:0] = [os.path.dirname(os.path.abspath(__file__))]
+    sys.path.extend(sys.argv[2:])
+    sys.meta_path.insert(0, _BlockGraderImports)
+    _preload()
+    import wire  # noqa: F401  (loaded before forking)
+    signal.signal(signal.SIGCHLD, signal.SIG_IGN)  # children are reaped by the kernel
+    control.sendall(b"ready\n")
+    while True:
+        try:
+            message, fds, _, _ = socket.recv_fds(control, 1024, 3)
+        except OSError:
+            return
+        if not message:
+            return
+        pid = os.fork()
+        if pid == 0:
+            _child(*fds, control)
+        for fd in fds:
+            os.close(fd)
+        control.sendall(f"{pid}\n".encode())
+
+
+if __name__ == "__main__":
+    main()

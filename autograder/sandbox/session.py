@@ -1,0 +1,327 @@
+"""The grader's side of the sandbox: start the zygote, send it batches of cases, read plain results.
+
+A fault in one case (a time-out, a crash, garbage on the pipe) costs that case
+only: its child is killed and a new one takes the remaining cases.
+"""
+import json
+import os
+import select
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import sysconfig
+import tempfile
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from . import wire
+from ..catalog import CH02
+
+HERE = Path(__file__).resolve().parent
+MAX_LINE = 64 << 20
+OUTPUT_KEPT = 8 << 10
+
+
+@dataclass
+class CallResult:
+    """What one call of a student function gave.
+
+    Parameters
+    ----------
+    status : str
+        ``ok``, ``error`` (it raised), ``missing`` (no such function),
+        ``timeout``, ``crashed`` or ``not run`` (an earlier call of its case failed).
+    value : object
+        The decoded return value when ``status`` is ``ok``.
+    message : str
+        For the feedback: the exception, or what happened to the process.
+    """
+
+    status: str
+    value: object = None
+    message: str = ""
+
+
+@dataclass
+class BatchResult:
+    """Results of one batch: loading problems, and per case the results of its calls."""
+
+    load_problems: list = field(default_factory=list)
+    cases: list = field(default_factory=list)
+    output: str = ""
+
+
+def _site_dirs():
+    paths = sysconfig.get_paths()
+    return sorted({paths["purelib"], paths["platlib"]})
+
+
+class _OutputDrain(threading.Thread):
+    """Reads a child's stdout/stderr to its end, keeping only the beginning."""
+
+    def __init__(self, fd):
+        super().__init__(daemon=True)
+        self.fd, self.kept, self.dropped = fd, bytearray(), 0
+
+    def run(self):
+        while True:
+            try:
+                data = os.read(self.fd, 1 << 16)
+            except OSError:
+                break
+            if not data:
+                break
+            room = OUTPUT_KEPT - len(self.kept)
+            self.kept += data[:max(room, 0)]
+            self.dropped += max(len(data) - max(room, 0), 0)
+        os.close(self.fd)
+
+    def text(self):
+        text = self.kept.decode("utf-8", "replace")
+        return text + (f"\n... ({self.dropped} more bytes of output not kept)" if self.dropped else "")
+
+
+class _Lines:
+    """JSON lines from a pipe, each awaited with a deadline."""
+
+    def __init__(self, fd):
+        self.fd, self.buffer = fd, b""
+
+    def next(self, timeout):
+        deadline = time.monotonic() + timeout
+        while b"\n" not in self.buffer:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                raise TimeoutError
+            ready, _, _ = select.select([self.fd], [], [], left)
+            if not ready:
+                raise TimeoutError
+            data = os.read(self.fd, 1 << 20)
+            if not data:
+                raise EOFError
+            self.buffer += data
+            if len(self.buffer) > MAX_LINE:
+                raise ValueError("a message larger than the limit")
+        line, self.buffer = self.buffer.split(b"\n", 1)
+        return wire.loads(line)
+
+
+class Sandbox:
+    """A zygote process, and the children it forks, confined to a scratch folder.
+
+    Parameters
+    ----------
+    load_timeout : float
+        Seconds a child may take to load the student's definitions.
+    """
+
+    def __init__(self, load_timeout=60.0):
+        self.load_timeout = load_timeout
+        self.scratch = Path(tempfile.mkdtemp(prefix="ch02-grading-"))
+        self.code_dir = self.scratch / "code"
+        self.code_dir.mkdir()
+        for name in ("inside.py", "wire.py"):
+            shutil.copy2(HERE / name, self.code_dir / name)
+        shutil.copy2(CH02 / "utils.py", self.code_dir / "utils.py")
+        self.zygote = None
+        self.control = None
+        self.runs = 0
+
+    # -- the zygote ---------------------------------------------------------
+    def _environment(self):
+        return {"PATH": "/usr/bin:/bin", "HOME": str(self.scratch), "LANG": "C.UTF-8",
+                "MPLBACKEND": "Agg", "JAX_PLATFORMS": "cpu", "JAX_ENABLE_X64": "1",
+                "MPLCONFIGDIR": str(self.scratch / "mpl"), "TMPDIR": str(self.scratch),
+                "PYTHONDONTWRITEBYTECODE": "1", "XLA_FLAGS": "--xla_cpu_multi_thread_eigen=false"}
+
+    def _start(self):
+        ours, theirs = socket.socketpair()
+        self.zygote = subprocess.Popen(
+            [sys.executable, "-I", "-S", str(self.code_dir / "inside.py"), str(theirs.fileno()),
+             *_site_dirs()],
+            pass_fds=[theirs.fileno()], cwd=self.scratch, env=self._environment(),
+            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        theirs.close()
+        self.control = ours
+        self.control.settimeout(120)
+        if self._readline() != "ready":
+            raise RuntimeError("the sandbox did not start")
+
+    def _readline(self):
+        data = b""
+        while not data.endswith(b"\n"):
+            part = self.control.recv(64)
+            if not part:
+                raise EOFError
+            data += part
+        return data.decode().strip()
+
+    def _fork(self):
+        for attempt in range(2):
+            if self.zygote is None or self.zygote.poll() is not None:
+                self._start()
+            payload_r, payload_w = os.pipe()
+            results_r, results_w = os.pipe()
+            output_r, output_w = os.pipe()
+            try:
+                socket.send_fds(self.control, [b"run"], [payload_r, results_w, output_w])
+                pid = int(self._readline())
+            except (OSError, EOFError, ValueError):
+                for fd in (payload_r, payload_w, results_r, results_w, output_r, output_w):
+                    os.close(fd)
+                self.close()  # the zygote died (a student may have killed it): start afresh
+                continue
+            for fd in (payload_r, results_w, output_w):
+                os.close(fd)
+            return pid, payload_w, results_r, output_r
+        raise RuntimeError("the sandbox could not start a worker")
+
+    # -- batches ------------------------------------------------------------
+    def run(self, student, cases, reference=(), from_reference=(), given=()):
+        """Run cases of calls against one namespace of student code.
+
+        Parameters
+        ----------
+        student : list of dict
+            The student's chunks (``cell``, ``line``, ``names``, ``source``).
+        cases : list of dict
+            Each ``{"calls": [...], "timeout": seconds}``; a call is
+            ``{"function": name, "args": [...], "kwargs": {...}}`` with
+            arguments encoded by :mod:`wire`; an argument may be
+            ``{"result_of": k, "item": [i, ...]}``, an earlier call's result.
+        reference : list of dict
+            Reference chunks, loaded into a namespace of their own.
+        from_reference : list of str
+            Names the student's namespace takes from the reference namespace.
+        given : list of dict
+            Chunks run in the student's namespace after the student's code.
+
+        Returns
+        -------
+        BatchResult
+        """
+        result = BatchResult()
+        outputs = []
+        start = 0
+        while start < len(cases):
+            done, problems, output = self._run_from(start, student, cases, reference,
+                                                    from_reference, given, result)
+            if start == 0:
+                result.load_problems = problems
+            outputs.append(output)
+            start = done
+        result.output = "".join(outputs)
+        return result
+
+    def _run_from(self, start, student, cases, reference, from_reference, given, result):
+        pid, payload_w, results_r, output_r = self._fork()
+        self.runs += 1
+        workdir = self.scratch / f"run{self.runs}"
+        workdir.mkdir()
+        payload = json.dumps({"student": student, "reference": list(reference),
+                              "from_reference": list(from_reference), "given": list(given),
+                              "cases": cases[start:], "workdir": str(workdir)}).encode()
+        writer = threading.Thread(target=_write_all, args=(payload_w, payload), daemon=True)
+        writer.start()
+        drain = _OutputDrain(output_r)
+        drain.start()
+        lines = _Lines(results_r)
+        problems, index, calls = [], start, []
+        try:
+            try:
+                problems = lines.next(self.load_timeout).get("problems", [])
+            except (TimeoutError, EOFError, ValueError, KeyError) as exc:
+                # Loading is shared by every case: when it fails, they all fail.
+                failed = _failure(exc, self.load_timeout, "loading your definitions")
+                result.cases.extend(_finish_case([], case, failed) for case in cases[start:])
+                return len(cases), problems, drain.text()
+            for index in range(start, len(cases)):
+                calls = []
+                for _ in cases[index]["calls"]:
+                    calls.append(_call_result(lines.next(cases[index].get("timeout", 30))))
+                if lines.next(5).get("event") != "case_done":
+                    raise ValueError("out of step")
+                result.cases.append(calls)
+            index = len(cases)
+        except (TimeoutError, EOFError, ValueError, KeyError) as exc:
+            failed = _failure(exc, cases[index].get("timeout", 30), "this call")
+            result.cases.append(_finish_case(calls, cases[index], failed))
+            index += 1
+        finally:
+            _kill_group(pid)
+            os.close(results_r)
+            writer.join(timeout=5)
+            drain.join(timeout=5)
+            shutil.rmtree(workdir, ignore_errors=True)
+        return index, problems, drain.text()
+
+    def close(self):
+        """Stop the zygote and forget it."""
+        if self.zygote is not None:
+            self.zygote.kill()
+            self.zygote.wait()
+            self.zygote = None
+        if self.control is not None:
+            self.control.close()
+            self.control = None
+
+    def cleanup(self):
+        """Stop everything and remove the scratch folder."""
+        self.close()
+        shutil.rmtree(self.scratch, ignore_errors=True)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.cleanup()
+
+
+def _write_all(fd, data):
+    try:
+        view = memoryview(data)
+        while view:
+            view = view[os.write(fd, view):]
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+def _kill_group(pid):
+    try:
+        os.killpg(pid, signal.SIGKILL)
+    except (ProcessLookupError, PermissionError):
+        pass
+
+
+def _call_result(message):
+    status = message.get("status")
+    if status == "ok":
+        return CallResult("ok", wire.decode(message.get("value")))
+    if status == "missing":
+        return CallResult("missing", message="the function is not defined")
+    where = f" ({message['where']})" if message.get("where") else ""
+    return CallResult("error", message=f"{message.get('type', 'Exception')}: "
+                                       f"{message.get('message', '')}{where}"[:400])
+
+
+def _failure(exc, timeout, during):
+    if isinstance(exc, TimeoutError):
+        return CallResult("timeout", message=f"{during} timed out after {timeout:g} s")
+    if isinstance(exc, EOFError):
+        return CallResult("crashed", message="the worker process ended abruptly "
+                                             "(os._exit, sys.exit outside a call, a signal or a crash)")
+    return CallResult("crashed", message="the worker sent something that is not a result")
+
+
+def _finish_case(calls, case, failed):
+    calls = list(calls)
+    calls.append(failed)
+    while len(calls) < len(case["calls"]):
+        calls.append(CallResult("not run", message="not run: an earlier call in this test failed"))
+    return calls

@@ -1,0 +1,107 @@
+"""Hidden tests of ch02/exercises/analytic_problems.ipynb (Problems 1, 2 and 3.2)."""
+import numpy as np
+
+from solutions import analytic_problems as ref
+
+from ..grade.checks import Recorder, failure, matches_reference, per_call, replay
+from ..grade.spec import Call, Score, Test
+
+GRID = np.linspace(0.0, 1.0, 41)
+EL_TIMES = np.linspace(0.1, 0.9, 9)
+
+
+def _sampled(function, helper, *args):
+    """Calls that give the student's function the inputs ``helper`` needs, and a check of the
+    helper's result replayed on the student's values."""
+    recorder = Recorder(getattr(ref, function))
+    helper(recorder, *args)
+    return tuple(Call(function, (t,)) for t in recorder.inputs)
+
+
+def _helper_check(helper, args, accept, describe):
+    def check(outcome):
+        for result in outcome.student:
+            why = failure(result)
+            if why:
+                return Score(0.0, why)
+        try:
+            value = helper(replay([np.asarray(r.value, dtype=float) for r in outcome.student]), *args)
+        except (ValueError, TypeError):
+            return Score(0.0, "the returned values do not have the shape of the input times")
+        return Score(1.0) if accept(value) else Score(0.0, describe(value))
+    return check
+
+
+def _boundary(function, times, values, atol):
+    def reason(outcome, i):
+        got = np.asarray(outcome.student[i].value, dtype=float).reshape(-1)
+        if got.shape != (len(values),):
+            return f"returned shape {got.shape} for {len(values)} input times"
+        wrong = [f"x({t:g})" for t, want, g in zip(times, values, got) if not abs(g - want) <= atol]
+        return f"boundary condition not met at {', '.join(wrong)}" if wrong else None
+    return Test(function, "boundary_conditions", f"{function} meets its boundary conditions.", 1,
+                (Call(function, (np.array(times),)),), per_call(reason))
+
+
+def _dynamics_check(outcome):
+    """Problem 2: xdot = 2 x + u with the student's own x and u (central differences)."""
+    for result in outcome.student:
+        why = failure(result)
+        if why:
+            return Score(0.0, why)
+    x_minus, x_plus, x, u = (np.asarray(r.value, dtype=float) for r in outcome.student)
+    if not x.shape == u.shape == x_minus.shape == x_plus.shape == GRID[1:-1].shape:
+        return Score(0.0, "the returned arrays do not have the shape of the input times")
+    residual = (x_plus - x_minus) / 2e-5 - (2 * x + u)
+    worst = float(np.max(np.abs(residual)))
+    return Score(1.0) if worst < 1e-4 * (1 + np.max(np.abs(u))) else \
+        Score(0.0, f"xdot = 2x + u does not hold along your x*(t), u*(t) (largest residual {worst:.1e})")
+
+
+def _cost_check(outcome):
+    why = failure(outcome.student[0])
+    if why:
+        return Score(0.0, why)
+    u = np.asarray(outcome.student[0].value, dtype=float)
+    t = np.linspace(0.0, 1.0, u.size)
+    if u.shape != t.shape:
+        return Score(0.0, "returned an array of another shape than the input times")
+    cost = float(np.trapezoid(u**2, t))
+    return Score(1.0) if abs(cost - ref.MIN_EFFORT_COST) <= 1e-4 * ref.MIN_EFFORT_COST else \
+        Score(0.0, "the cost J = int u^2 dt of your control is not the minimum")
+
+
+_ZERMELO_CASES = [(x0, y0, v, beta) for x0, y0 in [(3.0, 4.0), (-2.0, 1.5), (5.0, -1.0), (0.0, 2.0)]
+                  for v, beta in [(1.0, 0.0), (2.0, 0.5), (1.5, 1.2)]]
+_DENSE = np.linspace(0.0, 1.0, 2001)
+
+TESTS = (
+    Test("extremal_curve", "grid", "x(t) on a grid of times in [0, 1] equals the extremal.", 3,
+         (Call("extremal_curve", (GRID,)),), matches_reference(rtol=1e-6, atol=1e-8)),
+    _boundary("extremal_curve", (0.0, 1.0), (1.0, 3.0), 1e-6),
+    Test("extremal_curve", "euler_lagrange",
+         "Your x(t) satisfies the Euler-Lagrange equation (checked by finite differences).", 2,
+         _sampled("extremal_curve", ref.problem1_euler_lagrange_residual, EL_TIMES),
+         _helper_check(ref.problem1_euler_lagrange_residual, (EL_TIMES,),
+                       lambda r: np.max(np.abs(r)) < 1e-3,
+                       lambda r: f"the Euler-Lagrange residual reaches {np.max(np.abs(r)):.1e}")),
+    Test("min_effort_state", "grid", "x*(t) on a grid of times in [0, 1] equals the optimal state.", 3,
+         (Call("min_effort_state", (GRID,)),), matches_reference(rtol=1e-6, atol=1e-8)),
+    _boundary("min_effort_state", (0.0, 1.0), (2.0, 0.0), 1e-6),
+    Test("min_effort_control", "grid", "u*(t) on a grid of times in [0, 1] equals the optimal control.", 3,
+         (Call("min_effort_control", (GRID,)),), matches_reference(rtol=1e-6, atol=1e-8)),
+    Test("min_effort_control", "dynamics",
+         "Your x*(t) and u*(t) satisfy xdot = 2x + u (finite differences on a grid).", 1,
+         (Call("min_effort_state", (GRID[1:-1] - 1e-5,)), Call("min_effort_state", (GRID[1:-1] + 1e-5,)),
+          Call("min_effort_state", (GRID[1:-1],)), Call("min_effort_control", (GRID[1:-1],))),
+         _dynamics_check, isolated=False),
+    Test("min_effort_control", "cost", "The cost of your u*(t) equals the minimum cost J*.", 1,
+         (Call("min_effort_control", (_DENSE,)),), _cost_check),
+    Test("zermelo_min_time", "cases",
+         "The transfer time for several starting points, speeds and currents (beta = 0 included).", 4,
+         tuple(Call("zermelo_min_time", case) for case in _ZERMELO_CASES),
+         matches_reference(rtol=1e-6, atol=1e-9)),
+    Test("zermelo_min_time", "vectorised", "zermelo_min_time broadcasts over array arguments.", 1,
+         (Call("zermelo_min_time", tuple(np.array(c) for c in zip(*_ZERMELO_CASES))),),
+         matches_reference(rtol=1e-6, atol=1e-9)),
+)
