@@ -75,6 +75,7 @@ NOTEBOOKS = (
         reference="solutions.differentially_flat_planar_quadrotor",
         graded=("get_flat_output_derivatives", "plan_flat_trajectory",
                 "flat_outputs_to_states_controls"),
+        given=("quadrotor_dynamics",),
     ),
 )
 

@@ -51,7 +51,7 @@ def test_stub_matches_reference_signature_and_docstring(notebook, name):
 @pytest.mark.parametrize("notebook,name", GRADED_FUNCTIONS, ids=ids(GRADED_FUNCTIONS))
 def test_stub_leaves_only_a_marked_region_that_raises(notebook, name):
     stub, text = starter_definition(notebook, name)
-    body = "\n".join(text.splitlines()[stub.lineno - 1:stub.end_lineno])
+    body = "\n".join(text.splitlines()[stub.lineno - 1:])  # the end marker follows the last statement
     assert CODE_BEGINS in body and CODE_ENDS in body, f"{name}: student region is not marked"
     region = body.split(CODE_BEGINS, 1)[1].split(CODE_ENDS, 1)[0]
     statements = ast.parse(textwrap.dedent(region)).body

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import nbformat
 
-from ..catalog import CH02, NOTEBOOKS, WORKED_EXAMPLES
+from ..catalog import CH02, CODE_ENDS, NOTEBOOKS, WORKED_EXAMPLES
 from ..notebooks.read import read_notebook
 from ..notebooks.source import parse_cell
 
@@ -55,17 +55,23 @@ def solve_cell(source, replacements):
     for node in reversed(tree.body):  # from the bottom, so earlier line numbers stay valid
         if isinstance(node, ast.FunctionDef) and node.name in replacements:
             first = min([node.lineno] + [d.lineno for d in node.decorator_list])
-            lines[first - 1:node.end_lineno] = replacements[node.name].rstrip("\n").splitlines()
+            last = node.end_lineno
+            if last < len(lines) and lines[last].strip() == CODE_ENDS:  # the stub's closing marker
+                last += 1
+            lines[first - 1:last] = replacements[node.name].rstrip("\n").splitlines()
             done.add(node.name)
     return "\n".join(lines), done
 
 
-def solve_notebook(notebook):
-    """The solved version of one starter notebook.
+def fill_stubs(notebook, sources):
+    """A copy of a starter notebook with some stubs filled in.
 
     Parameters
     ----------
     notebook : autograder.catalog.Notebook
+    sources : dict of str to str
+        Graded function name -> the source to put in place of its stub; the
+        stubs not named stay as they are.
 
     Returns
     -------
@@ -74,19 +80,23 @@ def solve_notebook(notebook):
     Raises
     ------
     LookupError
-        When the starter lacks a stub for one of its graded functions.
+        When the starter has no stub for one of the names.
     """
     nb = read_notebook(notebook.source)
-    replacements = {name: reference_source(notebook, name) for name in notebook.graded}
     replaced = set()
     for cell in nb.cells:
         if cell.cell_type == "code":
-            cell.source, done = solve_cell(cell.source, replacements)
+            cell.source, done = solve_cell(cell.source, sources)
             replaced |= done
-    missing = set(replacements) - replaced
+    missing = set(sources) - replaced
     if missing:
         raise LookupError(f"{notebook.path} has no stub for {', '.join(sorted(missing))}")
     return nb
+
+
+def solve_notebook(notebook):
+    """The solved version of one starter notebook: every stub filled with the reference."""
+    return fill_stubs(notebook, {name: reference_source(notebook, name) for name in notebook.graded})
 
 
 def build_solved(out_dir):

@@ -32,8 +32,10 @@ def per_call(reason, calls=None):
     def check(outcome):
         indices = range(len(outcome.test.calls)) if calls is None else calls
         reasons = []
+        root = next((failure(r) for r in outcome.student if r.status not in ("ok", "not run")), None)
         for i in indices:
-            why = failure(outcome.student[i]) or reason(outcome, i)
+            result = outcome.student[i]
+            why = (root if result.status == "not run" else failure(result)) or reason(outcome, i)
             if why:
                 reasons.append(why)
         n = len(indices)

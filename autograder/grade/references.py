@@ -65,12 +65,23 @@ def reference_chunks(notebook, names):
     return [chunk_dict(c) for c in extract_definitions(cells, only=set(names)).chunks]
 
 
-def given_chunks(notebook):
-    """The given functions' reference source, to run in the student's namespace."""
+def given_chunks(notebook, drivers=()):
+    """Reference source to run in the student's namespace: the given functions and drivers.
+
+    Parameters
+    ----------
+    notebook : autograder.catalog.Notebook
+    drivers : iterable of str
+        More reference functions (solver set-ups) that the tests call.
+
+    Returns
+    -------
+    list of dict
+    """
     functions = _functions(notebook.reference)
     source = module_source(notebook.reference)
     chunks = []
-    for name in notebook.given:
+    for name in dict.fromkeys((*notebook.given, *drivers)):
         node = functions[name]
         chunks.append({"cell": 0, "line": 1, "names": [name], "source": node_source(source, node)})
     return chunks

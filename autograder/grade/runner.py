@@ -115,7 +115,6 @@ def grade_notebook(notebook, path, sandbox):
     extraction = extract_definitions(cells)
     student = [chunk_dict(c) for c in extraction.chunks]
     module = importlib.import_module(notebook.reference)
-    given = given_chunks(notebook)
 
     groups = defaultdict(list)  # one sandbox batch per tested function, one for the whole chain
     for test in tests:
@@ -125,7 +124,7 @@ def grade_notebook(notebook, path, sandbox):
         deps = sorted(dependencies(notebook, function)) if function else []
         batch = sandbox.run(student, [_case(t) for t in group],
                             reference=reference_chunks(notebook, deps), from_reference=deps,
-                            given=given)
+                            given=given_chunks(notebook, [d for t in group for d in t.drivers]))
         if load_notes is None:  # every batch loads the same code: report its problems once
             load_notes = _load_notes(batch.load_problems)
         for test, results in zip(group, batch.cases):

@@ -72,6 +72,10 @@ class Test:
         false, the student's own chain runs end to end.
     timeout : float
         Seconds each call may take.
+    drivers : tuple of str
+        Public functions of the reference module (solver set-ups, not graded
+        functions) run in the student's namespace, so that they call the
+        student's code: the end-to-end tests call them.
     """
 
     function: str
@@ -82,3 +86,4 @@ class Test:
     check: object
     isolated: bool = True
     timeout: float = 30.0
+    drivers: tuple = ()

@@ -70,6 +70,19 @@ def _is_plain_assignment(node):
                for t in targets for n in ast.walk(t))
 
 
+def _calls_any(node, names):
+    """Whether a statement calls one of ``names`` when it runs (calls inside lambdas do not count)."""
+    todo = [node]
+    while todo:
+        current = todo.pop()
+        if isinstance(current, ast.Lambda):
+            continue
+        if isinstance(current, ast.Call) and isinstance(current.func, ast.Name) and current.func.id in names:
+            return True
+        todo.extend(ast.iter_child_nodes(current))
+    return False
+
+
 def extract_definitions(cells, only=None):
     """The definitions a notebook's code cells make, ready to run elsewhere.
 
@@ -86,16 +99,22 @@ def extract_definitions(cells, only=None):
     """
     candidates = []  # (chunk, is_definition, names read)
     problems = []
+    parsed = []
     for number, cell in enumerate(cells, start=1):
         tree, text, error = parse_cell(cell.source)
         if error is not None:
             problems.append(
                 f"code cell {number} has a syntax error (line {error.lineno}: {error.msg}); "
                 "nothing it defines could be graded")
-            continue
+        else:
+            parsed.append((cell, tree, text))
+    # Results of the notebook's own functions (demo runs) are not constants.
+    functions = {n.name for _, tree, _ in parsed for n in tree.body
+                 if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef))}
+    for cell, tree, text in parsed:
         for node in tree.body:
             is_definition = isinstance(node, _DEFINITIONS)
-            if is_definition or _is_plain_assignment(node):
+            if is_definition or (_is_plain_assignment(node) and not _calls_any(node.value, functions)):
                 names = frozenset(defined_names(node))
                 if is_definition and only is not None and not isinstance(node, _IMPORTS) \
                         and not names & only:

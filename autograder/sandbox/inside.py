@@ -17,6 +17,7 @@ import traceback
 PRELOAD = ("numpy", "scipy.integrate", "scipy.optimize", "scipy.linalg", "jax", "jax.numpy",
            "jax.experimental.ode", "matplotlib", "matplotlib.pyplot")
 BLOCKED = ("solutions", "autograder")
+_FAILED = object()
 
 
 class _BlockGraderImports:
@@ -75,13 +76,19 @@ def _load(chunks, namespace, filename):
     return problems
 
 
-def _resolve(arg, results):
+class _Skipped(Exception):
+    """An argument is the result of an earlier call that failed."""
+
+
+def _resolve(arg, results, decode):
     if isinstance(arg, dict) and "result_of" in arg:
         value = results[arg["result_of"]]
+        if value is _FAILED:
+            raise _Skipped
         for i in arg.get("item", []):
             value = value[i]
         return value
-    return arg
+    return decode(arg)
 
 
 def _run_child(payload, results_fd):
@@ -107,16 +114,19 @@ def _run_child(payload, results_fd):
             function = student.get(call["function"])
             if not callable(function):
                 send({"event": "result", "status": "missing"})
-                results.append(None)
+                results.append(_FAILED)
                 continue
             try:
-                args = [_resolve(decode(a), results) for a in call["args"]]
-                kwargs = {k: _resolve(decode(v), results) for k, v in call.get("kwargs", {}).items()}
+                args = [_resolve(a, results, decode) for a in call["args"]]
+                kwargs = {k: _resolve(v, results, decode) for k, v in call.get("kwargs", {}).items()}
                 value = function(*args, **kwargs)
                 results.append(value)
                 send({"event": "result", "status": "ok", "value": encode(value)})
+            except _Skipped:
+                results.append(_FAILED)
+                send({"event": "result", "status": "skipped"})
             except BaseException as exc:
-                results.append(None)
+                results.append(_FAILED)
                 send({"event": "result", "status": "error", "where": _student_frame(exc),
                       **_describe(exc)})
         send({"event": "case_done"})

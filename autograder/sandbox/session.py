@@ -305,6 +305,8 @@ def _call_result(message):
         return CallResult("ok", wire.decode(message.get("value")))
     if status == "missing":
         return CallResult("missing", message="the function is not defined")
+    if status == "skipped":
+        return CallResult("not run", message="not run: a call whose result it needs failed")
     where = f" ({message['where']})" if message.get("where") else ""
     return CallResult("error", message=f"{message.get('type', 'Exception')}: "
                                        f"{message.get('message', '')}{where}"[:400])

@@ -1,0 +1,114 @@
+"""Hidden tests of ch02/differentially_flat_planar_quadrotor.ipynb (Example 2.4.5)."""
+import numpy as np
+from numpy.polynomial import Polynomial
+
+from solutions import differentially_flat_planar_quadrotor as ref
+
+from ..grade.checks import failure, matches_reference, per_call
+from ..grade.compare import as_array
+from ..grade.spec import Call, Result, Score, Test
+
+HOVER_0 = np.zeros(6)
+HOVER_F = np.array([4.0, 0.0, 2.0, 0.0, 0.0, 0.0])
+TILTED = np.array([-1.0, 0.5, 3.0, -0.2, 0.3, -0.4])
+MOVING = np.array([2.5, -1.0, 1.0, 0.8, -0.25, 0.6])
+BOUNDARY_PAIRS = [(HOVER_0, HOVER_F, 3.0), (HOVER_0, TILTED, 2.0), (MOVING, TILTED, 4.0)]
+
+STATES = [(HOVER_0, 0.0, 0.0), (TILTED, 0.0, 0.0), (TILTED, 1.5, -2.0), (MOVING, -0.5, 0.7)]
+
+# Flat outputs to recover states from: a rest-to-rest plan and a generic pair of polynomials.
+POLYNOMIALS = [ref.plan_flat_trajectory(HOVER_0, HOVER_F, 3.0),
+               (Polynomial([0.5, 1.0, -0.3, 0.2, 0.05, -0.01]), Polynomial([1.0, 0.2, 0.4, -0.1, 0.02]))]
+TIMES = np.linspace(0.0, 3.0, 13)
+FD_TIMES = np.linspace(0.3, 2.7, 7)
+STEPS = (2e-2, 1e-2)
+
+
+def _boundary_reason(outcome, i):
+    """Plan i (returned by the student) meets its boundary states, recovered with the reference."""
+    state_0, state_f, t_f = (outcome.args(i)[k] for k in range(3))
+    plan = outcome.student[i].value
+    if not (isinstance(plan, (tuple, list)) and len(plan) == 2
+            and all(isinstance(p, Polynomial) for p in plan)):
+        return "should return two numpy.polynomial.Polynomial objects (x_poly, y_poly)"
+    errors = ref.boundary_state_errors(*plan, state_0, state_f, t_f)
+    if not np.all(np.isfinite(errors)):
+        return "the planned flat outputs give non-finite states at the boundary"
+    worst = float(np.max(np.abs(errors)))
+    return None if worst < 1e-6 else \
+        f"the states at t = 0 or t = t_f differ from the requested ones (largest error {worst:.1e})"
+
+
+def _dynamics_check(outcome):
+    """States and controls the student recovers satisfy the dynamics, residual shrinking as h^2."""
+    for result in outcome.student:
+        why = failure(result)
+        if why:
+            return Score(0.0, why)
+    residuals = []
+    for k in range(len(STEPS)):
+        centre, ahead, behind = (outcome.student[3 * k + j].value for j in range(3))
+        try:
+            states, controls = (as_array(v) for v in centre)
+            ahead, behind = as_array(ahead[0]), as_array(behind[0])
+            residual = (ahead - behind) / (2 * STEPS[k]) - ref.quadrotor_dynamics(states, controls)
+        except (TypeError, ValueError, IndexError):
+            return Score(0.0, "should return (states (len(t), 6), controls (len(t), 2))")
+        residuals.append(float(np.max(np.abs(residual))))
+    if not all(np.isfinite(residuals)):
+        return Score(0.0, "the recovered trajectory has non-finite values")
+    if residuals[-1] < 1e-9 or (residuals[-1] < 1e-2 and residuals[0] / residuals[-1] > 3.0):
+        return Score(1.0)
+    return Score(0.0, "the recovered states and controls do not satisfy the dynamics "
+                      f"(finite-difference residual {residuals[-1]:.1e}, not shrinking like h^2)")
+
+
+def _fd_calls():
+    calls = []
+    for poly_x, poly_y in POLYNOMIALS[1:]:
+        for h in STEPS:
+            calls += [Call("flat_outputs_to_states_controls", (poly_x, poly_y, t))
+                      for t in (FD_TIMES, FD_TIMES + h, FD_TIMES - h)]
+    return tuple(calls)
+
+
+TESTS = (
+    Test("get_flat_output_derivatives", "states",
+         "Flat outputs and their derivatives at hover, tilted and moving states, with and without "
+         "vertical acceleration and jerk.", 4,
+         tuple(Call("get_flat_output_derivatives", (s, ydd, yddd)) for s, ydd, yddd in STATES),
+         matches_reference(rtol=1e-8, atol=1e-10)),
+    Test("plan_flat_trajectory", "unique_plan",
+         "With n_basis = 8 the boundary conditions fix the polynomials: they equal the expected ones.", 3,
+         tuple(Call("plan_flat_trajectory", pair) for pair in BOUNDARY_PAIRS),
+         matches_reference(rtol=1e-6, atol=1e-8)),
+    Test("plan_flat_trajectory", "boundary_states",
+         "The planned flat outputs meet both boundary states (n_basis = 8 and 10).", 3,
+         tuple(Call("plan_flat_trajectory", pair, {"n_basis": n}) for pair in BOUNDARY_PAIRS
+               for n in (8, 10)),
+         per_call(_boundary_reason)),
+    Test("flat_outputs_to_states_controls", "values",
+         "States and thrusts recovered from given flat outputs on a grid of times.", 4,
+         tuple(Call("flat_outputs_to_states_controls", (*polys, TIMES)) for polys in POLYNOMIALS),
+         matches_reference(rtol=1e-7, atol=1e-9)),
+    Test("flat_outputs_to_states_controls", "dynamics",
+         "The recovered states and thrusts satisfy the quadrotor dynamics (central differences "
+         "with two step sizes, residual shrinking as h^2).", 2, _fd_calls(), _dynamics_check),
+    Test("flat_outputs_to_states_controls", "end_to_end",
+         "Your planner and your recovery together reach the requested boundary states.", 2,
+         tuple(c for s0, sf, t_f in BOUNDARY_PAIRS[1:] for c in (
+             Call("plan_flat_trajectory", (s0, sf, t_f)),)) +
+         (Call("flat_outputs_to_states_controls", (Result(0, (0,)), Result(0, (1,)), np.array([0.0, 2.0]))),
+          Call("flat_outputs_to_states_controls", (Result(1, (0,)), Result(1, (1,)), np.array([0.0, 4.0])))),
+         per_call(lambda o, i: _end_states_reason(o, i), calls=(2, 3)), isolated=False),
+)
+
+
+def _end_states_reason(outcome, i):
+    state_0, state_f, _ = BOUNDARY_PAIRS[i - 1]
+    try:
+        states = as_array(outcome.student[i].value[0])
+        error = float(np.max(np.abs(states - np.array([state_0, state_f]))))
+    except (TypeError, ValueError, IndexError):
+        return "should return (states (len(t), 6), controls (len(t), 2))"
+    return None if error < 1e-6 else f"the boundary states are off by up to {error:.1e}"

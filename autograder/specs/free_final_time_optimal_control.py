@@ -1,0 +1,99 @@
+"""Hidden tests of ch02/free_final_time_optimal_control.ipynb (Example 2.2.1, time-scaled)."""
+import numpy as np
+
+from solutions import free_final_time_optimal_control as ref
+
+from ..grade.checks import failure, matches_reference, per_call
+from ..grade.compare import as_array
+from ..grade.spec import Call, Score, Test
+
+_rng = np.random.default_rng(221)
+POINTS = _rng.normal(scale=3.0, size=(4, 5)) + np.array([0, 0, 0, 0, 5.0])
+MESH = _rng.normal(scale=3.0, size=(5, 7)) + np.array([[0], [0], [0], [0], [5.0]])
+WEIGHTS = [(1.0, 1.0), (0.5, 2.0), (3.0, 0.25)]  # (alpha, beta)
+
+
+def _at_solution(alpha, beta):
+    z = ref.analytic_solution(np.array([0.0, 1.0]), alpha, beta)
+    return z[:, 0], z[:, 1]
+
+
+def _violations(alpha, beta):
+    """Boundary values that break one condition each: both ends shifted, and the final time stretched."""
+    z0, zf = _at_solution(alpha, beta)
+    cases = []
+    for end, k in [(0, 0), (0, 1), (1, 0), (1, 1)]:
+        bad = [z0.copy(), zf.copy()]
+        bad[end][k] += 0.5
+        cases.append(tuple(bad))
+    z0_t, zf_t = z0.copy(), zf.copy()
+    z0_t[4] *= 1.2
+    zf_t[4] *= 1.2
+    cases.append((z0_t, zf_t))
+    return cases
+
+
+def _vanishes(outcome, i):
+    residual = as_array(outcome.student[i].value)
+    if residual is None or residual.shape != (5,):
+        return "should return the 5 boundary residuals, shape (5,)"
+    worst = float(np.max(np.abs(residual)))
+    return None if worst < 1e-8 else \
+        f"the residuals do not vanish at the optimal solution (largest {worst:.1e})"
+
+
+def _detects(outcome, i):
+    residual = as_array(outcome.student[i].value)
+    if residual is None or residual.shape != (5,):
+        return "should return the 5 boundary residuals, shape (5,)"
+    return None if np.max(np.abs(residual)) > 1e-3 else \
+        "a boundary value that breaks one of the five conditions gives residuals of zero"
+
+
+def _detection_check(outcome):
+    """Credit for detecting violations only when the residuals also vanish where they should."""
+    first = failure(outcome.student[0]) or _vanishes(outcome, 0)
+    if first:
+        return Score(0.0, first)
+    return per_call(_detects, calls=range(1, len(outcome.student)))(outcome)
+
+
+def _final_time(outcome, i):
+    alpha, beta = outcome.args(i)
+    try:
+        t_f = float(outcome.student[i].value)
+    except (TypeError, ValueError):
+        return "the solve did not give a final time"
+    want = float(ref.closed_form_final_time(alpha, beta))
+    return None if abs(t_f - want) <= 1e-4 * want else \
+        "solve_bvp with your functions converges to another final time than the optimal one"
+
+
+TESTS = (
+    Test("free_final_time_double_integrator", "single_points",
+         "dz/dtau at single points z of shape (5,), for several beta.", 3,
+         tuple(Call("free_final_time_double_integrator", (0.3, z), {"β": b})
+               for z, (_, b) in zip(POINTS, WEIGHTS + WEIGHTS[:1])),
+         matches_reference(rtol=1e-9, atol=1e-12)),
+    Test("free_final_time_double_integrator", "mesh",
+         "dz/dtau on a mesh, z of shape (5, m) as solve_bvp passes it (default beta too).", 3,
+         (Call("free_final_time_double_integrator", (np.linspace(0, 1, 7), MESH)),
+          Call("free_final_time_double_integrator", (np.linspace(0, 1, 7), MESH), {"β": 0.25})),
+         matches_reference(rtol=1e-9, atol=1e-12)),
+    Test("free_final_time_double_integrator_bcs", "vanish_at_optimum",
+         "The residuals vanish at the optimal boundary values, for several alpha and beta.", 2,
+         tuple(Call("free_final_time_double_integrator_bcs", _at_solution(a, b), {"α": a, "β": b})
+               for a, b in WEIGHTS),
+         per_call(_vanishes)),
+    Test("free_final_time_double_integrator_bcs", "detect_violations",
+         "Each of the five conditions is enforced: boundary values that break one give non-zero residuals.", 2,
+         (Call("free_final_time_double_integrator_bcs", _at_solution(*WEIGHTS[1]),
+               {"α": WEIGHTS[1][0], "β": WEIGHTS[1][1]}),)
+         + tuple(Call("free_final_time_double_integrator_bcs", case, {"α": a, "β": b})
+                 for a, b in WEIGHTS[:2] for case in _violations(a, b)),
+         _detection_check),
+    Test("free_final_time_double_integrator_bcs", "solve_bvp",
+         "solve_bvp with your dynamics and boundary conditions finds the optimal final time.", 2,
+         tuple(Call("final_time", (a, b)) for a, b in WEIGHTS),
+         per_call(_final_time), isolated=False, drivers=("initial_guess", "solve", "final_time")),
+)

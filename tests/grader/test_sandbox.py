@@ -1,0 +1,100 @@
+"""The sandbox: student code runs elsewhere, and a fault costs only the case it happens in."""
+import numpy as np
+import pytest
+
+from autograder.sandbox import wire
+from autograder.sandbox.session import Sandbox
+
+
+def chunk(source, names=(), cell=0):
+    return {"cell": cell, "line": 1, "names": list(names), "source": source}
+
+
+def case(function, *args, timeout=10):
+    return {"calls": [{"function": function, "args": [wire.encode(a) for a in args]}], "timeout": timeout}
+
+
+STUDENT = [
+    chunk("import numpy as np\n", ["np"]),
+    chunk("def double(x):\n    return 2 * np.asarray(x)\n", ["double"], cell=1),
+    chunk("def spin():\n    while True:\n        pass\n", ["spin"], cell=2),
+    chunk("def die():\n    import os\n    os._exit(1)\n", ["die"], cell=3),
+    chunk("def leave():\n    import sys\n    sys.exit(0)\n", ["leave"], cell=4),
+    chunk("def shout():\n    print('x' * 10**6)\n    return 1\n", ["shout"], cell=5),
+    chunk("def cheat():\n    import solutions\n    return solutions\n", ["cheat"], cell=6),
+    chunk("def fail():\n    raise ValueError('bad input')\n", ["fail"], cell=7),
+    chunk("def obj():\n    return object()\n", ["obj"], cell=8),
+]
+
+
+@pytest.fixture(scope="module")
+def sandbox():
+    with Sandbox() as sb:
+        yield sb
+
+
+def statuses(batch):
+    return [[r.status for r in c] for c in batch.cases]
+
+
+def test_values_come_back_as_plain_data(sandbox):
+    batch = sandbox.run(STUDENT, [case("double", np.arange(3.0))])
+    np.testing.assert_array_equal(batch.cases[0][0].value, [0.0, 2.0, 4.0])
+
+
+def test_faults_cost_only_their_own_case(sandbox):
+    batch = sandbox.run(STUDENT, [case("spin", timeout=1), case("double", 1.0), case("die"),
+                                  case("double", 2.0), case("leave"), case("fail"), case("nothing"),
+                                  case("double", 3.0)])
+    assert statuses(batch) == [["timeout"], ["ok"], ["crashed"], ["ok"], ["error"], ["error"],
+                               ["missing"], ["ok"]]
+    assert "timed out after 1 s" in batch.cases[0][0].message
+    assert batch.cases[4][0].message.startswith("SystemExit")
+    assert "ValueError: bad input" in batch.cases[5][0].message and "cell 8" in batch.cases[5][0].message
+    assert [batch.cases[i][0].value for i in (1, 3, 7)] == [2.0, 4.0, 6.0]
+
+
+def test_the_grader_and_the_solutions_cannot_be_imported(sandbox):
+    batch = sandbox.run(STUDENT, [case("cheat")])
+    assert batch.cases[0][0].status == "error" and "No module named 'solutions'" in batch.cases[0][0].message
+
+
+def test_output_floods_are_truncated(sandbox):
+    batch = sandbox.run(STUDENT, [case("shout")])
+    assert batch.cases[0][0].value == 1
+    assert len(batch.output) < 20_000 and "more bytes of output not kept" in batch.output
+
+
+def test_objects_come_back_only_as_their_type_name(sandbox):
+    value = sandbox.run(STUDENT, [case("obj")]).cases[0][0].value
+    assert isinstance(value, wire.Unsupported) and value.what == "object"
+
+
+def test_a_definition_that_fails_is_reported_and_the_rest_still_loads(sandbox):
+    student = STUDENT + [chunk("import no_such_module\n", ["no_such_module"], cell=9)]
+    batch = sandbox.run(student, [case("double", 1.0)])
+    assert batch.load_problems[0]["type"] == "ModuleNotFoundError"
+    assert batch.cases[0][0].value == 2.0
+
+
+def test_a_definition_that_hangs_fails_every_case_with_a_time_out():
+    with Sandbox(load_timeout=1) as sb:
+        batch = sb.run([chunk("while True:\n    pass\n")], [case("double", 1.0), case("double", 2.0)])
+    assert statuses(batch) == [["timeout"], ["timeout"]]
+
+
+def test_references_fill_in_for_other_functions_and_given_code_uses_the_students(sandbox):
+    reference = [chunk("def helper(x):\n    return x + 100\n", ["helper"])]
+    student = [chunk("def helper(x):\n    return -1\n", ["helper"]),
+               chunk("def uses(x):\n    return helper(x)\n", ["uses"])]
+    given = [chunk("def wrapper(x):\n    return uses(x) * 2\n", ["wrapper"])]
+    batch = sandbox.run(student, [case("uses", 1), case("wrapper", 1)], reference=reference,
+                        from_reference=["helper"], given=given)
+    assert [c[0].value for c in batch.cases] == [101, 202]
+
+
+def test_results_can_feed_later_calls_of_the_same_case(sandbox):
+    calls = [{"function": "double", "args": [wire.encode(1.5)]},
+             {"function": "double", "args": [{"result_of": 0, "item": []}]}]
+    batch = sandbox.run(STUDENT, [{"calls": calls}])
+    assert [r.value for r in batch.cases[0]] == [3.0, 6.0]
