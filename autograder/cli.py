@@ -26,6 +26,17 @@ def _grade(args):
     return 0
 
 
+def _check(args):
+    from .catalog import BY_FILENAME
+    from .check.selfcheck import report, self_check
+    if args.notebook.split("/")[-1] not in BY_FILENAME:
+        print(f"error: {args.notebook} is not one of the graded notebooks "
+              f"({', '.join(sorted(BY_FILENAME))})", file=sys.stderr)
+        return 2
+    print(report(self_check(args.notebook)))
+    return 0
+
+
 def build_parser():
     """The parser for every subcommand.
 
@@ -49,6 +60,10 @@ def build_parser():
     grade.add_argument("--regrade", action="store_true",
                        help="grade again students whose current results are already there")
     grade.set_defaults(run=_grade)
+
+    check = commands.add_parser("check", help="self-check one notebook with the public checks")
+    check.add_argument("notebook", help="path to your notebook, e.g. ch02/zermelos_problem.ipynb")
+    check.set_defaults(run=_check)
     return parser
 
 

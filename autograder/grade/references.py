@@ -62,7 +62,7 @@ def reference_chunks(notebook, names):
     if not names:
         return []
     cells = [CodeCell(index=0, source=module_source(notebook.reference))]
-    return [chunk_dict(c) for c in extract_definitions(cells, only=set(names)).chunks]
+    return [c.as_dict() for c in extract_definitions(cells, only=set(names)).chunks]
 
 
 def given_chunks(notebook, drivers=()):
@@ -86,8 +86,3 @@ def given_chunks(notebook, drivers=()):
         chunks.append({"cell": 0, "line": 1, "names": [name], "source": node_source(source, node)})
     return chunks
 
-
-def chunk_dict(chunk):
-    """A :class:`autograder.notebooks.extract.Chunk` as the sandbox's plain data."""
-    return {"cell": chunk.cell, "line": chunk.line, "names": sorted(chunk.names),
-            "source": chunk.source}

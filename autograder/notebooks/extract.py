@@ -37,6 +37,10 @@ class Chunk:
     names: frozenset
     source: str
 
+    def as_dict(self):
+        """The chunk as plain data for the sandbox."""
+        return {"cell": self.cell, "line": self.line, "names": sorted(self.names), "source": self.source}
+
 
 @dataclass
 class Extraction:

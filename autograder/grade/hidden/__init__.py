@@ -2,6 +2,6 @@
 import importlib
 
 
-def tests_for(stem):
-    """The tuple of :class:`autograder.grade.spec.Test` of one notebook."""
+def hidden_tests(stem):
+    """The tuple of :class:`autograder.testing.spec.Test` of one notebook."""
     return importlib.import_module(f"{__name__}.{stem}").TESTS

@@ -1,4 +1,5 @@
-"""The vocabulary of the declarative test specifications in ``autograder/specs``.
+"""The vocabulary of the declarative test specifications: the hidden tests
+(``autograder/grade/hidden``) and the public self-checks (``autograder/check/public``).
 
 A test names the graded function it is about, the calls to make in the
 student's namespace, how many points it is worth, one sentence saying what it
@@ -65,7 +66,7 @@ class Test:
     points : float
     calls : tuple of Call
     check : callable
-        ``check(outcome) -> Score`` with an :class:`autograder.grade.outcome.Outcome`.
+        ``check(outcome) -> Score`` with an :class:`autograder.testing.outcome.Outcome`.
     isolated : bool
         When true, every other graded function the tested one uses is the
         reference's, so that a mistake elsewhere costs nothing here. When

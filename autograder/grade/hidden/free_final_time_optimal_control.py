@@ -3,9 +3,9 @@ import numpy as np
 
 from solutions import free_final_time_optimal_control as ref
 
-from ..grade.checks import failure, matches_reference, per_call
-from ..grade.compare import as_array
-from ..grade.spec import Call, Score, Test
+from ...testing.checks import failure, matches_reference, per_call
+from ...testing.compare import as_array
+from ...testing.spec import Call, Score, Test
 
 _rng = np.random.default_rng(221)
 POINTS = _rng.normal(scale=3.0, size=(4, 5)) + np.array([0, 0, 0, 0, 5.0])

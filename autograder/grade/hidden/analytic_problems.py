@@ -3,8 +3,8 @@ import numpy as np
 
 from solutions import analytic_problems as ref
 
-from ..grade.checks import Recorder, failure, matches_reference, per_call, replay
-from ..grade.spec import Call, Score, Test
+from ...testing.checks import Recorder, failure, matches_reference, per_call, replay
+from ...testing.spec import Call, Score, Test
 
 GRID = np.linspace(0.0, 1.0, 41)
 EL_TIMES = np.linspace(0.1, 0.9, 9)

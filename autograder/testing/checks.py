@@ -41,7 +41,7 @@ def per_call(reason, calls=None):
         n = len(indices)
         if not reasons:
             return Score(1.0)
-        prefix = "" if n == 1 else f"{len(reasons)} of {n} hidden cases failed; first: "
+        prefix = "" if n == 1 else f"{len(reasons)} of {n} cases failed; first: "
         return Score((n - len(reasons)) / n, prefix + reasons[0])
     return check
 

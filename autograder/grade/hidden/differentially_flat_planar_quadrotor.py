@@ -4,9 +4,9 @@ from numpy.polynomial import Polynomial
 
 from solutions import differentially_flat_planar_quadrotor as ref
 
-from ..grade.checks import failure, matches_reference, per_call
-from ..grade.compare import as_array
-from ..grade.spec import Call, Result, Score, Test
+from ...testing.checks import failure, matches_reference, per_call
+from ...testing.compare import as_array
+from ...testing.spec import Call, Result, Score, Test
 
 HOVER_0 = np.zeros(6)
 HOVER_F = np.array([4.0, 0.0, 2.0, 0.0, 0.0, 0.0])

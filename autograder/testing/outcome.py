@@ -10,7 +10,7 @@ class Outcome:
 
     Parameters
     ----------
-    test : autograder.grade.spec.Test
+    test : autograder.testing.spec.Test
     student : list of autograder.sandbox.session.CallResult
     reference_module : module
         The ``solutions`` module of the notebook.

@@ -1,0 +1,1 @@
+"""The student's self-check: public checks of one notebook, no reference needed."""

@@ -1,0 +1,1 @@
+"""Running declarative tests against a student's notebook: shared by grading and self-checks."""

@@ -1,0 +1,143 @@
+"""Run one notebook's tests: extract the student's definitions, call them in the sandbox, score here."""
+from collections import defaultdict
+from dataclasses import dataclass, field
+
+from ..notebooks.extract import extract_definitions
+from ..notebooks.read import NotebookError, code_cells, read_notebook
+from ..sandbox import wire
+from .outcome import Outcome
+from .spec import Result, Score
+
+
+@dataclass
+class TestResult:
+    """One test's result, as it goes into results.json."""
+
+    name: str
+    function: str
+    score: float
+    max_score: float
+    output: str
+
+    @property
+    def passed(self):
+        return self.score >= self.max_score - 1e-9
+
+
+@dataclass
+class NotebookResult:
+    """All tests of one notebook, and notes that concern the whole notebook."""
+
+    stem: str
+    tests: list = field(default_factory=list)
+    notes: list = field(default_factory=list)
+    submitted: bool = True
+
+    @property
+    def score(self):
+        return round(sum(t.score for t in self.tests), 4)
+
+    @property
+    def max_score(self):
+        return round(sum(t.max_score for t in self.tests), 4)
+
+
+class NoReference:
+    """What a run has of the reference when it has none (a student's self-check)."""
+
+    module = None
+
+    def dependencies(self, function):
+        return []
+
+    def chunks(self, names):
+        return []
+
+    def given(self, drivers):
+        return []
+
+
+def test_name(notebook, test):
+    """``<notebook stem>::<function>::<test name>``, as the contract requires."""
+    return f"{notebook.stem}::{test.function}::{test.name}"
+
+
+def _encode_arg(arg):
+    if isinstance(arg, Result):
+        return {"result_of": arg.call, "item": list(arg.item)}
+    return wire.encode(arg)
+
+
+def _case(test):
+    return {"timeout": test.timeout,
+            "calls": [{"function": c.function, "args": [_encode_arg(a) for a in c.args],
+                       "kwargs": {k: _encode_arg(v) for k, v in c.kwargs.items()}}
+                      for c in test.calls]}
+
+
+def _zero(notebook, tests, reason):
+    return [TestResult(test_name(notebook, t), t.function, 0.0, t.points, f"{t.what}\nFailed: {reason}")
+            for t in tests]
+
+
+def _score(notebook, test, results, module):
+    try:
+        score = test.check(Outcome(test, results, module))
+    except Exception as exc:  # the student's value broke a check: it earns nothing
+        score = Score(0.0, f"the returned value could not be checked ({type(exc).__name__})")
+    fraction = min(max(float(score.fraction), 0.0), 1.0)
+    verdict = "Passed." if fraction >= 1 else f"Failed: {score.message}"
+    return TestResult(test_name(notebook, test), test.function, round(test.points * fraction, 4),
+                      test.points, f"{test.what}\n{verdict}")
+
+
+def _load_notes(problems):
+    return [f"Running the definition of {', '.join(p['names']) or 'a statement'} failed: "
+            f"{p['type']}: {p['message']}" for p in problems]
+
+
+def run_tests(notebook, path, tests, sandbox, reference=None):
+    """Run tests against the notebook file a student wrote.
+
+    Parameters
+    ----------
+    notebook : autograder.catalog.Notebook
+    path : pathlib.Path
+        The student's copy (it may be missing or broken).
+    tests : sequence of autograder.testing.spec.Test
+    sandbox : autograder.sandbox.session.Sandbox
+    reference : object, optional
+        Gives the reference code the tests need (``module``,
+        ``dependencies(function)``, ``chunks(names)``, ``given(drivers)``);
+        default: none, and every test runs the student's own chain.
+
+    Returns
+    -------
+    NotebookResult
+    """
+    reference = reference or NoReference()
+    if not path.exists():
+        reason = f"not submitted ({notebook.filename} is not in the submission)"
+        return NotebookResult(notebook.stem, _zero(notebook, tests, reason), [reason], submitted=False)
+    try:
+        cells = code_cells(read_notebook(path))
+    except NotebookError as exc:
+        return NotebookResult(notebook.stem, _zero(notebook, tests, str(exc)), [str(exc)])
+    extraction = extract_definitions(cells)
+    student = [c.as_dict() for c in extraction.chunks]
+
+    groups = defaultdict(list)  # one sandbox batch per tested function, one for the whole chain
+    for test in tests:
+        groups[test.function if test.isolated else None].append(test)
+    scored, load_notes = {}, None
+    for function, group in groups.items():
+        deps = sorted(reference.dependencies(function)) if function else []
+        batch = sandbox.run(student, [_case(t) for t in group], reference=reference.chunks(deps),
+                            from_reference=deps,
+                            given=reference.given([d for t in group for d in t.drivers]))
+        if load_notes is None:  # every batch loads the same code: report its problems once
+            load_notes = _load_notes(batch.load_problems)
+        for test, results in zip(group, batch.cases):
+            scored[id(test)] = _score(notebook, test, results, reference.module)
+    return NotebookResult(notebook.stem, [scored[id(t)] for t in tests],
+                          extraction.problems + (load_notes or []))

@@ -1,0 +1,48 @@
+"""Realistic mistakes, one per mutant: each must cost points on its own function and nowhere else."""
+from autograder.assign.variants import Mutation as M
+
+MUTANTS = {
+    "analytic_problems": [
+        M("extremal_curve", "return -2.5 +", "return 2.5 +", "sign of the particular solution"),
+        M("extremal_curve", "r = np.sqrt(2.0)", "r = 2.0", "characteristic root sqrt(2) taken as 2"),
+        M("min_effort_state", "np.sinh(2.0 * (1.0 - t))", "np.sinh(2.0 * (1.0 + t))", "wrong sign inside sinh"),
+        M("min_effort_control", "return -4.0 *", "return 4.0 *", "sign of the control"),
+        M("min_effort_control", "np.exp(2.0 * (1.0 - t))", "np.exp(-2.0 * t)", "costate integrated the wrong way"),
+        M("zermelo_min_time", "(beta * x0 + root)", "(-beta * x0 + root)", "current pushing the wrong way"),
+        M("zermelo_min_time", " - beta**2 * y0**2", "", "missing term under the root"),
+    ],
+    "free_final_time_optimal_control": [
+        M("free_final_time_double_integrator", "r * x2", "x2", "time scaling forgotten on x1"),
+        M("free_final_time_double_integrator", "-r * p1", "r * p1", "sign of the costate equation"),
+        M("free_final_time_double_integrator_bcs", "hamiltonian_f + α * rf", "rf * hamiltonian_f + α * rf",
+          "Hamiltonian condition scaled by t_f as printed in the chapter"),
+        M("free_final_time_double_integrator_bcs", "z0[0] - 10", "z0[0] - 1", "wrong initial position"),
+    ],
+    "differentially_flat_planar_quadrotor": [
+        M("get_flat_output_derivatives", "- specific_force_y * omega", "+ specific_force_y * omega",
+          "sign of the tilt-rate term in x'''"),
+        M("get_flat_output_derivatives", "xdd = -specific_force_y * np.tan(phi)",
+          "xdd = -specific_force_y * np.sin(phi)", "sin instead of tan"),
+        M("plan_flat_trajectory", "scale = float(t_f) ** np.arange(4)", "scale = np.ones(4)",
+          "derivatives not rescaled to normalised time"),
+        M("plan_flat_trajectory", "np.concatenate([flat_0[i] * scale, flat_f[i] * scale])",
+          "np.concatenate([flat_f[i] * scale, flat_0[i] * scale])", "start and end swapped"),
+        M("flat_outputs_to_states_controls", "phi = np.arctan2(-xdd, b)", "phi = np.arctan2(xdd, b)",
+          "sign of the tilt"),
+        M("flat_outputs_to_states_controls", "thrust_diff = I_zz * omega_dot / l",
+          "thrust_diff = l * omega_dot / I_zz * 2", "torque arm doubled"),
+    ],
+}
+
+
+def rounds(mutants):
+    """Mutants of one notebook in rounds holding at most one mutant per function."""
+    out = []
+    for mutant in mutants:
+        for group in out:
+            if all(m.function != mutant.function for m in group):
+                group.append(mutant)
+                break
+        else:
+            out.append([mutant])
+    return out

@@ -1,0 +1,105 @@
+"""The grader grades: full marks for the reference, zero for the starters, mistakes cost only
+their own function, and other correct implementations get full marks too."""
+import ast
+from pathlib import Path
+
+import nbformat
+import pytest
+
+from autograder.assign.solved import fill_stubs, solve_notebook
+from autograder.assign.variants import mutated_notebook
+from autograder.catalog import BY_STEM, NOTEBOOKS
+from autograder.grade.hidden import hidden_tests
+from autograder.grade.runner import grade_notebook
+from autograder.notebooks.source import node_source
+from autograder.sandbox.session import Sandbox
+from mutants import MUTANTS, rounds
+
+ALTERNATIVES = Path(__file__).parent / "alternatives"
+
+
+@pytest.fixture(scope="module")
+def sandbox():
+    with Sandbox() as sb:
+        yield sb
+
+
+def grade(notebook, nb, sandbox, tmp_path):
+    path = tmp_path / notebook.filename
+    nbformat.write(nb, path)
+    return grade_notebook(notebook, path, sandbox)
+
+
+def by_function(result):
+    totals = {}
+    for test in result.tests:
+        score, most = totals.get(test.function, (0.0, 0.0))
+        totals[test.function] = (score + test.score, most + test.max_score)
+    return totals
+
+
+@pytest.mark.parametrize("notebook", NOTEBOOKS, ids=[nb.stem for nb in NOTEBOOKS])
+def test_reference_gets_full_marks(notebook, sandbox, tmp_path):
+    result = grade(notebook, solve_notebook(notebook), sandbox, tmp_path)
+    failed = [t.name + ": " + t.output for t in result.tests if not t.passed]
+    assert not failed and result.score == result.max_score > 0
+
+
+@pytest.mark.parametrize("notebook", NOTEBOOKS, ids=[nb.stem for nb in NOTEBOOKS])
+def test_untouched_starter_scores_zero(notebook, sandbox, tmp_path):
+    result = grade(notebook, nbformat.read(notebook.source, as_version=4), sandbox, tmp_path)
+    assert result.score == 0 and all("Failed" in t.output for t in result.tests)
+
+
+MUTANT_ROUNDS = [(stem, i, group) for stem, mutants in MUTANTS.items()
+                 for i, group in enumerate(rounds(mutants))]
+
+
+def test_there_are_enough_mutants_over_every_graded_function():
+    mutated = {(stem, m.function) for stem, ms in MUTANTS.items() for m in ms}
+    assert sum(len(ms) for ms in MUTANTS.values()) >= 25
+    assert mutated == {(nb.stem, f) for nb in NOTEBOOKS for f in nb.graded}
+
+
+@pytest.mark.parametrize("stem,index,group", MUTANT_ROUNDS,
+                         ids=[f"{stem}-round{i}" for stem, i, _ in MUTANT_ROUNDS])
+def test_each_mistake_costs_its_own_function_only(stem, index, group, sandbox, tmp_path):
+    notebook = BY_STEM[stem]
+    result = grade(notebook, mutated_notebook(notebook, group), sandbox, tmp_path)
+    mutated = {m.function: m.what for m in group}
+    totals = by_function(result)
+    for function, what in mutated.items():
+        score, most = totals[function]
+        assert score < most, f"{function} ({what}) lost no points"
+    leaked = [t.name for t in result.tests if t.function not in mutated and not t.passed
+              and _is_isolated(notebook, t)]
+    assert not leaked, f"mistakes in {sorted(mutated)} cost points in {leaked}"
+
+
+def _is_isolated(notebook, test_result):
+    return next(t for t in hidden_tests(notebook.stem)
+                if f"{notebook.stem}::{t.function}::{t.name}" == test_result.name).isolated
+
+
+def alternative_sources(stem):
+    source = (ALTERNATIVES / f"{stem}.py").read_text()
+    tree = ast.parse(source)
+    return {node.name: node_source(source, node) for node in tree.body
+            if isinstance(node, ast.FunctionDef)}
+
+
+ALTERNATIVE_STEMS = sorted(p.stem for p in ALTERNATIVES.glob("*.py"))
+
+
+def test_every_notebook_has_an_alternative_implementation():
+    assert set(ALTERNATIVE_STEMS) == {nb.stem for nb in NOTEBOOKS}
+
+
+@pytest.mark.parametrize("stem", ALTERNATIVE_STEMS)
+def test_a_different_correct_implementation_gets_full_marks(stem, sandbox, tmp_path):
+    notebook = BY_STEM[stem]
+    sources = alternative_sources(stem)
+    assert set(sources) == set(notebook.graded)
+    result = grade(notebook, fill_stubs(notebook, sources), sandbox, tmp_path)
+    failed = [t.name + ": " + t.output for t in result.tests if not t.passed]
+    assert not failed
