@@ -30,3 +30,7 @@ check: install
 
 solved: install
 	$(PY) -m autograder assign solved build/solved
+
+.PHONY: examples
+examples: install
+	$(PY) -m autograder assign examples examples/submissions

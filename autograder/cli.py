@@ -4,8 +4,10 @@ import sys
 
 
 def _assign(args):
+    from .assign.examples import build_examples
     from .assign.solved import build_solved
-    for path in build_solved(args.out):
+    build = {"solved": build_solved, "examples": build_examples}[args.what]
+    for path in build(args.out):
         print(path)
     return 0
 
@@ -49,7 +51,9 @@ def build_parser():
     commands = parser.add_subparsers(dest="command", required=True)
 
     assign = commands.add_parser("assign", help="build the versions of the notebooks that are handed out")
-    assign.add_argument("what", choices=["solved"], help="solved: every stub replaced by the reference")
+    assign.add_argument("what", choices=["solved", "examples"],
+                        help="solved: every stub replaced by the reference; "
+                             "examples: the example class that make grade grades")
     assign.add_argument("out", help="folder to write into (mirrors the repository layout)")
     assign.set_defaults(run=_assign)
 

@@ -14,6 +14,9 @@ import socket
 import sys
 import traceback
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # wire and confine, beside this file
+import confine  # noqa: E402
+
 PRELOAD = ("numpy", "scipy.integrate", "scipy.optimize", "scipy.linalg", "jax", "jax.numpy",
            "jax.experimental.ode", "matplotlib", "matplotlib.pyplot")
 BLOCKED = ("solutions", "autograder")
@@ -133,7 +136,10 @@ def _run_child(payload, results_fd):
     out.close()
 
 
-def _child(payload_fd, results_fd, output_fd, control):
+def _child(payload_fd, results_fd, output_fd, control, site_dirs):
+    """A keeper process that starts the worker, waits for it, and says how it ended."""
+    from wire import dumps
+
     control.close()
     os.setsid()
     signal.signal(signal.SIGCHLD, signal.SIG_DFL)
@@ -141,11 +147,40 @@ def _child(payload_fd, results_fd, output_fd, control):
     os.dup2(devnull, 0)
     os.dup2(output_fd, 1)
     os.dup2(output_fd, 2)
-    sys.stdout = io.TextIOWrapper(os.fdopen(1, "wb", buffering=0), write_through=True)
-    sys.stderr = sys.stdout
     payload = json.loads(_read_all(payload_fd))
-    os.chdir(payload["workdir"])
+    confined = confine.enter_namespaces()
+    go_r, go_w = os.pipe()
+    pid = os.fork()
+    if pid == 0:
+        os.close(go_w)
+        os.read(go_r, 1)  # wait until the keeper has reported this process's pid
+        _worker(payload, results_fd, confined, site_dirs)
+    os.close(go_r)
+    os.write(results_fd, dumps({"event": "started", "pid": pid}))
+    os.close(go_w)
+    _, status = os.waitpid(pid, 0)
+    if os.WIFSIGNALED(status):
+        os.write(results_fd, dumps({"event": "ended", "signal": os.WTERMSIG(status)}))
+    elif os.WEXITSTATUS(status) != 0:
+        os.write(results_fd, dumps({"event": "ended", "code": os.WEXITSTATUS(status)}))
+    os._exit(0)
+
+
+def _worker(payload, results_fd, confined, site_dirs):
+    """The process that runs student code: confined, limited, unprivileged."""
+    workdir = payload["workdir"]
     try:
+        if confined:
+            os.chown(workdir, confine.UNPRIVILEGED, confine.UNPRIVILEGED)
+            root = workdir + ".root"
+            os.makedirs(root, exist_ok=True)
+            code_dir = os.path.dirname(os.path.abspath(__file__))
+            confine.build_root(root, [sys.base_prefix, *site_dirs, code_dir], [workdir])
+        os.chdir(workdir)
+        confine.set_limits(payload["memory_mb"])
+        confine.drop_privileges()
+        sys.stdout = io.TextIOWrapper(os.fdopen(1, "wb", buffering=0), write_through=True)
+        sys.stderr = sys.stdout
         _run_child(payload, results_fd)
     finally:
         os._exit(0)
@@ -153,11 +188,10 @@ def _child(payload_fd, results_fd, output_fd, control):
 
 def main():
     control = socket.socket(fileno=int(sys.argv[1]))
-    sys.path[:0] = [os.path.dirname(os.path.abspath(__file__))]
     sys.path.extend(sys.argv[2:])
     sys.meta_path.insert(0, _BlockGraderImports)
     _preload()
-    import wire  # noqa: F401  (loaded before forking)
+    import wire  # noqa: F401  (loaded before forking, as is confine)
     signal.signal(signal.SIGCHLD, signal.SIG_IGN)  # children are reaped by the kernel
     control.sendall(b"ready\n")
     while True:
@@ -169,7 +203,7 @@ def main():
             return
         pid = os.fork()
         if pid == 0:
-            _child(*fds, control)
+            _child(*fds, control, sys.argv[2:])
         for fd in fds:
             os.close(fd)
         control.sendall(f"{pid}\n".encode())

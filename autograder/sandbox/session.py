@@ -85,6 +85,14 @@ class _OutputDrain(threading.Thread):
         return text + (f"\n... ({self.dropped} more bytes of output not kept)" if self.dropped else "")
 
 
+class Ended(EOFError):
+    """The worker process ended before sending every result (its keeper says how)."""
+
+    def __init__(self, message):
+        super().__init__()
+        self.signal, self.code = message.get("signal"), message.get("code")
+
+
 class _Lines:
     """JSON lines from a pipe, each awaited with a deadline."""
 
@@ -92,6 +100,13 @@ class _Lines:
         self.fd, self.buffer = fd, b""
 
     def next(self, timeout):
+        """The next message; ``Ended`` when the worker's end is reported instead."""
+        message = self._next(timeout)
+        if message.get("event") == "ended":
+            raise Ended(message)
+        return message
+
+    def _next(self, timeout):
         deadline = time.monotonic() + timeout
         while b"\n" not in self.buffer:
             left = deadline - time.monotonic()
@@ -119,12 +134,13 @@ class Sandbox:
         Seconds a child may take to load the student's definitions.
     """
 
-    def __init__(self, load_timeout=60.0):
+    def __init__(self, load_timeout=60.0, memory_mb=512):
         self.load_timeout = load_timeout
+        self.memory_mb = memory_mb
         self.scratch = Path(tempfile.mkdtemp(prefix="ch02-grading-"))
         self.code_dir = self.scratch / "code"
         self.code_dir.mkdir()
-        for name in ("inside.py", "wire.py"):
+        for name in ("inside.py", "wire.py", "confine.py"):
             shutil.copy2(HERE / name, self.code_dir / name)
         shutil.copy2(CH02 / "utils.py", self.code_dir / "utils.py")
         self.zygote = None
@@ -224,15 +240,17 @@ class Sandbox:
         workdir.mkdir()
         payload = json.dumps({"student": student, "reference": list(reference),
                               "from_reference": list(from_reference), "given": list(given),
-                              "cases": cases[start:], "workdir": str(workdir)}).encode()
+                              "cases": cases[start:], "workdir": str(workdir),
+                              "memory_mb": self.memory_mb}).encode()
         writer = threading.Thread(target=_write_all, args=(payload_w, payload), daemon=True)
         writer.start()
         drain = _OutputDrain(output_r)
         drain.start()
         lines = _Lines(results_r)
-        problems, index, calls = [], start, []
+        problems, index, calls, worker = [], start, [], None
         try:
             try:
+                worker = lines.next(10).get("pid")
                 problems = lines.next(self.load_timeout).get("problems", [])
             except (TimeoutError, EOFError, ValueError, KeyError) as exc:
                 # Loading is shared by every case: when it fails, they all fail.
@@ -252,6 +270,7 @@ class Sandbox:
             result.cases.append(_finish_case(calls, cases[index], failed))
             index += 1
         finally:
+            _kill(worker)  # the worker first: its PID namespace, and all it started, end with it
             _kill_group(pid)
             os.close(results_r)
             writer.join(timeout=5)
@@ -292,6 +311,14 @@ def _write_all(fd, data):
         os.close(fd)
 
 
+def _kill(pid):
+    if isinstance(pid, int) and pid > 1:
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except (ProcessLookupError, PermissionError):
+            pass
+
+
 def _kill_group(pid):
     try:
         os.killpg(pid, signal.SIGKILL)
@@ -315,9 +342,13 @@ def _call_result(message):
 def _failure(exc, timeout, during):
     if isinstance(exc, TimeoutError):
         return CallResult("timeout", message=f"{during} timed out after {timeout:g} s")
+    if isinstance(exc, Ended) and exc.signal is not None:
+        name = signal.Signals(exc.signal).name if exc.signal in signal.Signals._value2member_map_ else exc.signal
+        hint = " (the memory limit?)" if exc.signal in (signal.SIGABRT, signal.SIGSEGV, signal.SIGBUS) else ""
+        return CallResult("crashed", message=f"{during} crashed: the worker process was killed by {name}{hint}")
     if isinstance(exc, EOFError):
-        return CallResult("crashed", message="the worker process ended abruptly "
-                                             "(os._exit, sys.exit outside a call, a signal or a crash)")
+        return CallResult("crashed", message=f"{during} ended the worker process abruptly "
+                                             "(os._exit, a signal or a crash)")
     return CallResult("crashed", message="the worker sent something that is not a result")
 
 

@@ -13,7 +13,7 @@ from autograder.grade.hidden import hidden_tests
 from autograder.grade.runner import grade_notebook
 from autograder.notebooks.source import node_source
 from autograder.sandbox.session import Sandbox
-from mutants import MUTANTS, rounds
+from autograder.assign.mutants import MUTANTS, rounds
 
 ALTERNATIVES = Path(__file__).parent / "alternatives"
 

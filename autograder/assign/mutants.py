@@ -1,5 +1,8 @@
-"""Realistic mistakes, one per mutant: each must cost points on its own function and nowhere else."""
-from autograder.assign.variants import Mutation as M
+"""Realistic mistakes, one per mutant: each must cost points on its own function and nowhere else.
+
+The grader's tests grade every mutant; the example class borrows a few for its student with mistakes.
+"""
+from .variants import Mutation as M
 
 MUTANTS = {
     "analytic_problems": [
