@@ -5,7 +5,7 @@ import importlib
 import inspect
 
 from ..notebooks.extract import extract_definitions
-from ..notebooks.read import CodeCell
+from ..notebooks.read import CodeCell, read_notebook
 from ..notebooks.source import node_source
 
 
@@ -86,3 +86,21 @@ def given_chunks(notebook, drivers=()):
         chunks.append({"cell": 0, "line": 1, "names": [name], "source": node_source(source, node)})
     return chunks
 
+
+
+@functools.lru_cache(maxsize=None)
+def secret_lines(notebook):
+    """Lines of the reference module that the starter does not show (12 characters or more).
+
+    Parameters
+    ----------
+    notebook : autograder.catalog.Notebook
+
+    Returns
+    -------
+    frozenset of str
+        Stripped lines; feedback quoting any of them is withheld.
+    """
+    public = "\n".join(cell.source for cell in read_notebook(notebook.source).cells)
+    lines = {line.strip() for line in module_source(notebook.reference).splitlines()}
+    return frozenset(line for line in lines if len(line) >= 12 and line not in public)

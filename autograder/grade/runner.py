@@ -5,7 +5,7 @@ from ..catalog import NOTEBOOKS
 from ..sandbox.session import Sandbox
 from ..testing.run import run_tests
 from .hidden import hidden_tests
-from .references import dependencies, given_chunks, reference_chunks
+from .references import dependencies, given_chunks, reference_chunks, secret_lines
 
 
 class Reference:
@@ -28,6 +28,12 @@ class Reference:
 
     def given(self, drivers):
         return given_chunks(self.notebook, drivers)
+
+    def scrub(self, text):
+        """``text`` with every line that quotes the reference's non-public source withheld."""
+        secret = secret_lines(self.notebook)
+        return "\n".join("(withheld: this line quotes the reference solution)"
+                         if any(s in line for s in secret) else line for line in text.split("\n"))
 
 
 def grade_notebook(notebook, path, sandbox):

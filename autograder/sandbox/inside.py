@@ -55,7 +55,12 @@ def _read_all(fd):
 
 def _describe(exc):
     """Exception type and a one-line message, short."""
-    text = str(exc).strip().splitlines()
+    if isinstance(exc, MemoryError):
+        return {"type": "MemoryError", "message": "memory limit exceeded"}
+    try:
+        text = str(exc).strip().splitlines()
+    except BaseException:  # a hostile __str__
+        text = ["(the exception's message could not be read)"]
     return {"type": type(exc).__name__[:100], "message": (text[0] if text else "")[:300]}
 
 
@@ -105,11 +110,15 @@ def _run_child(payload, results_fd):
     reference = {"__name__": "reference"}
     _load(payload["reference"], reference, "<reference>")
     student = {"__name__": "__main__"}
-    send({"event": "loaded", "problems": _load(payload["student"], student, "<cell {cell}>")})
+    problems = _load(payload["student"], student, "<cell {cell}>")
     for name in payload.get("from_reference", []):
         if name in reference:
             student[name] = reference[name]
     _load(payload.get("given", []), student, "<given>")
+    # Nothing of the reference's source may stay reachable from the student's code.
+    for key in ("reference", "given", "student"):
+        payload[key] = []
+    send({"event": "loaded", "problems": problems})
 
     for case in payload["cases"]:
         results = []

@@ -56,6 +56,9 @@ class NoReference:
     def given(self, drivers):
         return []
 
+    def scrub(self, text):
+        return text
+
 
 def test_name(notebook, test):
     """``<notebook stem>::<function>::<test name>``, as the contract requires."""
@@ -108,7 +111,8 @@ def run_tests(notebook, path, tests, sandbox, reference=None):
     sandbox : autograder.sandbox.session.Sandbox
     reference : object, optional
         Gives the reference code the tests need (``module``,
-        ``dependencies(function)``, ``chunks(names)``, ``given(drivers)``);
+        ``dependencies(function)``, ``chunks(names)``, ``given(drivers)``)
+        and removes it from feedback (``scrub(text)``);
         default: none, and every test runs the student's own chain.
 
     Returns
@@ -138,6 +142,8 @@ def run_tests(notebook, path, tests, sandbox, reference=None):
         if load_notes is None:  # every batch loads the same code: report its problems once
             load_notes = _load_notes(batch.load_problems)
         for test, results in zip(group, batch.cases):
-            scored[id(test)] = _score(notebook, test, results, reference.module)
+            result = _score(notebook, test, results, reference.module)
+            result.output = reference.scrub(result.output)
+            scored[id(test)] = result
     return NotebookResult(notebook.stem, [scored[id(t)] for t in tests],
-                          extraction.problems + (load_notes or []))
+                          [reference.scrub(n) for n in extraction.problems + (load_notes or [])])
