@@ -6,6 +6,9 @@ PY := $(VENV)/bin/python
 SUBMISSIONS ?= examples/submissions
 OUT ?= grades
 JOBS ?=
+# Single-threaded BLAS: parallel jobs share the cores, and threaded BLAS slows SLSQP tenfold.
+export OPENBLAS_NUM_THREADS ?= 1
+export OMP_NUM_THREADS ?= 1
 
 .PHONY: install test grade check solved
 

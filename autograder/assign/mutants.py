@@ -35,6 +35,19 @@ MUTANTS = {
         M("flat_outputs_to_states_controls", "thrust_diff = I_zz * omega_dot / l",
           "thrust_diff = l * omega_dot / I_zz * 2", "torque arm doubled"),
     ],
+    "zermelos_problem": [
+        M("zermelo_direct_collocation", "y[1:] - y[:-1] - h * v * np.sin(u),",
+          "y[1:] - y[:-1] - h * v * np.cos(u),", "cos for sin in the y dynamics"),
+        M("zermelo_direct_collocation", "[x[0], y[0], x[N] - M, y[N] - l]",
+          "[x[0], y[0], x[N] - l, y[N] - M]", "target coordinates swapped"),
+        M("zermelo_direct_collocation", "h * (v * np.cos(u) + flow(y[:-1])),",
+          "h * (v * np.cos(u) - flow(y[:-1])),", "current with the wrong sign"),
+        M("zermelo_direct_shooting", "return np.array([x[N] - M, y[N] - l])",
+          "return np.array([x[N] - M, y[N] - l / 2])", "terminal condition on half the river"),
+        M("zermelo_direct_shooting", "bounds=Bounds(-u_max * np.ones(N), u_max * np.ones(N))",
+          "bounds=Bounds(-np.pi * np.ones(N), np.pi * np.ones(N))", "control bound ignored"),
+        M("zermelo_direct_shooting", "h = t_f / N\n", "h = t_f / (N + 1)\n", "off-by-one step length"),
+    ],
 }
 
 

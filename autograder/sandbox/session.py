@@ -152,7 +152,9 @@ class Sandbox:
         return {"PATH": "/usr/bin:/bin", "HOME": str(self.scratch), "LANG": "C.UTF-8",
                 "MPLBACKEND": "Agg", "JAX_PLATFORMS": "cpu", "JAX_ENABLE_X64": "1",
                 "MPLCONFIGDIR": str(self.scratch / "mpl"), "TMPDIR": str(self.scratch),
-                "PYTHONDONTWRITEBYTECODE": "1", "XLA_FLAGS": "--xla_cpu_multi_thread_eigen=false"}
+                "PYTHONDONTWRITEBYTECODE": "1", "XLA_FLAGS": "--xla_cpu_multi_thread_eigen=false",
+                # One thread each: graders run in parallel, and threaded BLAS slows SLSQP tenfold here.
+                "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
     def _start(self):
         ours, theirs = socket.socketpair()
