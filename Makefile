@@ -37,3 +37,11 @@ solved: install
 .PHONY: examples
 examples: install
 	$(PY) -m autograder assign examples examples/submissions
+
+.PHONY: student
+student: install
+	$(PY) -m autograder assign student dist/student
+
+.PHONY: gradescope
+gradescope: install
+	$(PY) -m autograder assign gradescope dist/autograder.zip

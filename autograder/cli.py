@@ -1,13 +1,17 @@
 """Argument parsing for the autograder's commands; each command's work lives in its own package."""
 import argparse
+import importlib.util
 import sys
 
 
 def _assign(args):
     from .assign.examples import build_examples
+    from .assign.gradescope import build_gradescope_zip
+    from .assign.release import build_student_release
     from .assign.solved import build_solved
-    build = {"solved": build_solved, "examples": build_examples}[args.what]
-    for path in build(args.out):
+    build = {"solved": build_solved, "examples": build_examples, "student": build_student_release,
+             "gradescope": build_gradescope_zip}
+    for path in build[args.what](args.out):
         print(path)
     return 0
 
@@ -25,6 +29,13 @@ def _grade(args):
         return 2
     rows = grade_all(submissions, args.out, jobs=args.jobs, regrade=args.regrade)
     print(f"graded {len(rows)} submissions into {Path(args.out) / 'grades.csv'}")
+    return 0
+
+
+def _gradescope(args):
+    from .grade.gradescope import run_gradescope
+    document = run_gradescope(args.root)
+    print(f"score {document['score']:.2f}; results in {args.root}/results/results.json")
     return 0
 
 
@@ -49,11 +60,16 @@ def build_parser():
     parser = argparse.ArgumentParser(prog="python -m autograder",
                                      description="Chapter 2 exercises: build, grade and check notebooks.")
     commands = parser.add_subparsers(dest="command", required=True)
+    if importlib.util.find_spec("autograder.grade") is None:  # the student release
+        _add_check(commands)
+        return parser
 
     assign = commands.add_parser("assign", help="build the versions of the notebooks that are handed out")
-    assign.add_argument("what", choices=["solved", "examples"],
+    assign.add_argument("what", choices=["solved", "examples", "student", "gradescope"],
                         help="solved: every stub replaced by the reference; "
-                             "examples: the example class that make grade grades")
+                             "examples: the example class that make grade grades; "
+                             "student: the release handed to students; "
+                             "gradescope: the autograder zip for Gradescope")
     assign.add_argument("out", help="folder to write into (mirrors the repository layout)")
     assign.set_defaults(run=_assign)
 
@@ -65,10 +81,18 @@ def build_parser():
                        help="grade again students whose current results are already there")
     grade.set_defaults(run=_grade)
 
+    gradescope = commands.add_parser("gradescope", help="grade ROOT/submission (inside Gradescope)")
+    gradescope.add_argument("--root", default="/autograder", help="Gradescope's autograder folder")
+    gradescope.set_defaults(run=_gradescope)
+
+    _add_check(commands)
+    return parser
+
+
+def _add_check(commands):
     check = commands.add_parser("check", help="self-check one notebook with the public checks")
     check.add_argument("notebook", help="path to your notebook, e.g. ch02/zermelos_problem.ipynb")
     check.set_defaults(run=_check)
-    return parser
 
 
 def main(argv=None):

@@ -1,4 +1,6 @@
 """Hidden tests of ch02/exercises/analytic_problems.ipynb (Problems 1, 2 and 3.2)."""
+from dataclasses import replace
+
 import numpy as np
 
 from solutions import analytic_problems as ref
@@ -105,3 +107,6 @@ TESTS = (
          (Call("zermelo_min_time", tuple(np.array(c) for c in zip(*_ZERMELO_CASES))),),
          matches_reference(rtol=1e-6, atol=1e-9)),
 )
+
+# Closed forms evaluate in microseconds: a few seconds is plenty for any honest version.
+TESTS = tuple(replace(test, timeout=5.0) for test in TESTS)
