@@ -45,3 +45,7 @@ student: install
 .PHONY: gradescope
 gradescope: install
 	$(PY) -m autograder assign gradescope dist/autograder.zip
+
+.PHONY: bench
+bench: install
+	$(PY) bench/benchmark.py

@@ -11,6 +11,7 @@ from functools import lru_cache
 from pathlib import Path
 
 from ..catalog import NOTEBOOKS, REPO_ROOT
+from .feedback import class_page, student_page
 from .report import grades_csv, results_json, write_atomic, write_results
 
 
@@ -72,8 +73,12 @@ def grade_one(folder, out_dir):
     try:
         notebooks = grade_submission(folder)
         document = results_json(notebooks, fingerprint(folder), time.monotonic() - started)
+        page = student_page(folder.name, notebooks)
     except Exception:
         document = _internal_error(traceback.format_exc())
+        page = None
+    if page is not None:  # the page first: results.json marks the student as done
+        write_atomic(out_dir / folder.name / "feedback.html", page)
     write_results(out_dir / folder.name / "results.json", document)
     return folder.name, document
 
@@ -149,5 +154,6 @@ def grade_all(submissions, out_dir, jobs=None, regrade=False):
                 rows.append((student, document))
                 progress.step(student, document)
     rows.sort(key=lambda row: row[0])
+    write_atomic(out_dir / "index.html", class_page(rows))
     write_atomic(out_dir / "grades.csv", grades_csv(rows))
     return rows

@@ -4,7 +4,7 @@ import importlib
 from ..catalog import NOTEBOOKS
 from ..sandbox.session import Sandbox
 from ..testing.run import run_tests
-from .hidden import hidden_tests
+from .hidden import hidden_figures, hidden_tests
 from .references import dependencies, given_chunks, reference_chunks, secret_lines
 
 
@@ -49,7 +49,8 @@ def grade_notebook(notebook, path, sandbox):
     -------
     autograder.testing.run.NotebookResult
     """
-    return run_tests(notebook, path, hidden_tests(notebook.stem), sandbox, Reference(notebook))
+    return run_tests(notebook, path, hidden_tests(notebook.stem), sandbox, Reference(notebook),
+                     hidden_figures(notebook.stem))
 
 
 def grade_submission(folder):

@@ -6,6 +6,7 @@ from ..notebooks.extract import extract_definitions
 from ..notebooks.read import NotebookError, code_cells, read_notebook
 from ..sandbox import wire
 from .outcome import Outcome
+from .pictures import draw_all
 from .spec import Result, Score
 
 
@@ -32,6 +33,7 @@ class NotebookResult:
     tests: list = field(default_factory=list)
     notes: list = field(default_factory=list)
     submitted: bool = True
+    figures: list = field(default_factory=list)
 
     @property
     def score(self):
@@ -99,7 +101,7 @@ def _load_notes(problems):
             f"{p['type']}: {p['message']}" for p in problems]
 
 
-def run_tests(notebook, path, tests, sandbox, reference=None):
+def run_tests(notebook, path, tests, sandbox, reference=None, figures=()):
     """Run tests against the notebook file a student wrote.
 
     Parameters
@@ -114,6 +116,8 @@ def run_tests(notebook, path, tests, sandbox, reference=None):
         ``dependencies(function)``, ``chunks(names)``, ``given(drivers)``)
         and removes it from feedback (``scrub(text)``);
         default: none, and every test runs the student's own chain.
+    figures : sequence of autograder.testing.spec.Figure
+        Pictures to draw from the student's results.
 
     Returns
     -------
@@ -133,7 +137,7 @@ def run_tests(notebook, path, tests, sandbox, reference=None):
     groups = defaultdict(list)  # one sandbox batch per tested function, one for the whole chain
     for test in tests:
         groups[test.function if test.isolated else None].append(test)
-    scored, load_notes = {}, None
+    scored, load_notes, raw = {}, None, {}
     for function, group in groups.items():
         deps = sorted(reference.dependencies(function)) if function else []
         batch = sandbox.run(student, [_case(t) for t in group], reference=reference.chunks(deps),
@@ -142,8 +146,12 @@ def run_tests(notebook, path, tests, sandbox, reference=None):
         if load_notes is None:  # every batch loads the same code: report its problems once
             load_notes = _load_notes(batch.load_problems)
         for test, results in zip(group, batch.cases):
+            raw[f"{test.function}::{test.name}"] = results
             result = _score(notebook, test, results, reference.module)
             result.output = reference.scrub(result.output)
             scored[id(test)] = result
+    by_name = {f"{t.function}::{t.name}": t for t in tests}
+    pictures = draw_all(figures, by_name, raw, reference.module) if figures else []
     return NotebookResult(notebook.stem, [scored[id(t)] for t in tests],
-                          [reference.scrub(n) for n in extraction.problems + (load_notes or [])])
+                          [reference.scrub(n) for n in extraction.problems + (load_notes or [])],
+                          figures=pictures)

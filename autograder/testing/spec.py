@@ -88,3 +88,22 @@ class Test:
     isolated: bool = True
     timeout: float = 30.0
     drivers: tuple = ()
+
+
+@dataclass(frozen=True)
+class Figure:
+    """A picture for the student's feedback page, drawn from what one test's calls returned.
+
+    Parameters
+    ----------
+    title : str
+    test : str
+        ``<function>::<test name>`` of the test whose results it draws.
+    draw : callable
+        ``draw(outcome, axes_factory) -> matplotlib.figure.Figure``; it may raise
+        on a student's malformed values, and then there is no picture.
+    """
+
+    title: str
+    test: str
+    draw: object

@@ -5,3 +5,8 @@ import importlib
 def hidden_tests(stem):
     """The tuple of :class:`autograder.testing.spec.Test` of one notebook."""
     return importlib.import_module(f"{__name__}.{stem}").TESTS
+
+
+def hidden_figures(stem):
+    """The feedback pictures of one notebook (``FIGURES``, empty when it has none)."""
+    return getattr(importlib.import_module(f"{__name__}.{stem}"), "FIGURES", ())

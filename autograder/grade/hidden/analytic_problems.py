@@ -6,7 +6,7 @@ import numpy as np
 from solutions import analytic_problems as ref
 
 from ...testing.checks import Recorder, failure, matches_reference, per_call, replay
-from ...testing.spec import Call, Score, Test
+from ...testing.spec import Call, Figure, Score, Test
 
 GRID = np.linspace(0.0, 1.0, 41)
 EL_TIMES = np.linspace(0.1, 0.9, 9)
@@ -110,3 +110,22 @@ TESTS = (
 
 # Closed forms evaluate in microseconds: a few seconds is plenty for any honest version.
 TESTS = tuple(replace(test, timeout=5.0) for test in TESTS)
+
+
+def _curves(label):
+    def draw(outcome, subplots):
+        figure, axes = subplots(figsize=(5, 3))
+        axes.plot(GRID, outcome.reference(0), "k-", lw=2, label="true " + label)
+        axes.plot(GRID, outcome.student[0].value, "o--", ms=3, label="yours")
+        axes.set_xlabel("t")
+        axes.legend()
+        return figure
+    return draw
+
+
+FIGURES = (
+    Figure("Problem 1: your extremal x(t)", "extremal_curve::grid", _curves("x(t)")),
+    Figure("Problem 2: your optimal state x*(t)", "min_effort_state::grid", _curves("x*(t)")),
+    Figure("Problem 2: your optimal control u*(t)", "min_effort_control::grid",
+           _curves("u*(t)")),
+)

@@ -1,0 +1,49 @@
+"""Draw feedback figures off screen and turn them into PNG data URIs."""
+import base64
+import io
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+from .outcome import Outcome  # noqa: E402
+
+
+def png_data_uri(figure):
+    """A matplotlib figure as a ``data:image/png;base64,...`` URI (the figure is closed)."""
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", dpi=80, bbox_inches="tight")
+    plt.close(figure)
+    return "data:image/png;base64," + base64.b64encode(buffer.getvalue()).decode()
+
+
+def draw_all(figures, tests, results, module):
+    """The pictures whose test ran, as (title, data URI); pictures of malformed values are skipped.
+
+    Parameters
+    ----------
+    figures : sequence of autograder.testing.spec.Figure
+    tests : dict of str to autograder.testing.spec.Test
+        Tests by ``<function>::<name>``.
+    results : dict of str to list of CallResult
+        The student's results, by the same key.
+    module : module or None
+        The reference module (for the reference's curves).
+
+    Returns
+    -------
+    list of (str, str)
+    """
+    pictures = []
+    for figure in figures:
+        if figure.test not in results:
+            continue
+        try:
+            drawn = figure.draw(Outcome(tests[figure.test], results[figure.test], module), plt.subplots)
+        except Exception:  # the student's values cannot be drawn: no picture, nothing else lost
+            plt.close("all")
+            continue
+        if drawn is not None:
+            pictures.append((figure.title, png_data_uri(drawn)))
+    return pictures
