@@ -201,3 +201,50 @@ def plot_zermelo(t_f, trajectories, M, l, flow, u_max=None, title=None):
         fig.suptitle(title)
     fig.tight_layout()
     return fig
+
+
+# ---- Unicycle (exercises/unicycle_optimal_control.ipynb) ----
+
+def plot_unicycle_solution(ts, xs, us, title=None, n_arrows=12):
+    """Plot a unicycle trajectory: the path with headings, and the controls.
+
+    Parameters
+    ----------
+    ts : array_like, shape (N,)
+        Sample times.
+    xs : array_like, shape (N, 3)
+        States (x, y, theta) at the sample times.
+    us : array_like, shape (N, 2)
+        Controls (v, omega) at the sample times.
+    title : str, optional
+        Title of the figure.
+    n_arrows : int, optional
+        Number of heading arrows drawn along the path.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (call ``plt.show()`` to display it).
+    """
+    ts, xs, us = np.asarray(ts), np.asarray(xs), np.asarray(us)
+    fig, (ax_path, ax_u) = plt.subplots(1, 2, figsize=(11, 4.5))
+    ax_path.plot(xs[:, 0], xs[:, 1], "C0", label="path")
+    idx = np.linspace(0, len(ts) - 1, n_arrows).round().astype(int)
+    ax_path.quiver(xs[idx, 0], xs[idx, 1], 0.4 * np.cos(xs[idx, 2]), 0.4 * np.sin(xs[idx, 2]),
+                   color="C1", angles="xy", scale_units="xy", scale=1, width=0.007,
+                   zorder=3, label="heading")
+    ax_path.plot(*xs[0, :2], "go", label="start")
+    ax_path.plot(*xs[-1, :2], "rs", label="end")
+    ax_path.set(xlabel="$x$", ylabel="$y$", aspect="equal", title="path")
+    ax_path.grid(True)
+    ax_path.legend(loc="lower right")
+    ax_u.plot(ts, us[:, 0], label=r"$v$")
+    ax_u.plot(ts, us[:, 1], label=r"$\omega$")
+    ax_u.axhline(0.0, color="k", lw=0.5)
+    ax_u.set(xlabel="$t$", title="controls")
+    ax_u.grid(True)
+    ax_u.legend()
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    return fig

@@ -21,6 +21,8 @@ MISTAKES = (
     ("analytic_problems", "current pushing the wrong way"),
     ("free_final_time_optimal_control", "Hamiltonian condition scaled by t_f as printed in the chapter"),
     ("differentially_flat_planar_quadrotor", "derivatives not rescaled to normalised time"),
+    ("unicycle_optimal_control", "free-final-time condition H(T) = alpha"),
+    ("zermelos_problem", "control bound ignored"),
 )
 
 #: The notebooks that ``partial_submission`` handed in.

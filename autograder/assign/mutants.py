@@ -48,6 +48,25 @@ MUTANTS = {
           "bounds=Bounds(-np.pi * np.ones(N), np.pi * np.ones(N))", "control bound ignored"),
         M("zermelo_direct_shooting", "h = t_f / N\n", "h = t_f / (N + 1)\n", "off-by-one step length"),
     ],
+    "unicycle_optimal_control": [
+        M("unicycle_dynamics", "u[0] * jnp.cos(x[2]), u[0] * jnp.sin(x[2])",
+          "u[0] * jnp.sin(x[2]), u[0] * jnp.cos(x[2])", "sin and cos swapped"),
+        M("hamiltonian", "alpha + jnp.sum(u ** 2)", "jnp.sum(u ** 2)", "running cost without alpha"),
+        M("optimal_control", "-p[2] / 2])", "-p[2]])", "factor 1/2 missing in omega*"),
+        M("optimal_control", "[-(p[0] * jnp.cos(x[2])", "[(p[0] * jnp.cos(x[2])", "sign of v*"),
+        M("noc_ode", "dp = jnp.array([0.0, 0.0, u[0] *", "dp = jnp.array([0.0, 0.0, -u[0] *",
+          "costate equation with the wrong sign"),
+        M("noc_trajectories", "ts = jnp.linspace(0.0, T, N)", "ts = jnp.linspace(0.0, T, N + 1)",
+          "one sample too many"),
+        M("noc_trajectories", "us = jax.vmap(optimal_control)(xs, ps)",
+          "us = jax.vmap(optimal_control)(xs, jnp.broadcast_to(ps[0], ps.shape))",
+          "controls from the initial costate only"),
+        M("boundary_residual", "hamiltonian(xs[-1], ps[-1], us[-1]))",
+          "hamiltonian(xs[-1], ps[-1], us[-1]) - alpha)", "free-final-time condition H(T) = alpha"),
+        M("newton_step", "z = z - jnp.linalg.solve(", "z = z + jnp.linalg.solve(", "step in the wrong direction"),
+        M("newton_step", "jax.jacrev(residual)(z), residual(z)", "jax.jacrev(residual)(z).T, residual(z)",
+          "transposed Jacobian"),
+    ],
 }
 
 

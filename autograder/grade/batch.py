@@ -7,23 +7,13 @@ import os
 import sys
 import time
 import traceback
-from functools import lru_cache
 from pathlib import Path
 
-from ..catalog import NOTEBOOKS, REPO_ROOT
+from ..catalog import NOTEBOOKS
+from .expected import ensure_expected
+from .version import grader_version
 from .feedback import class_page, student_page
 from .report import grades_csv, results_json, write_atomic, write_results
-
-
-@lru_cache(maxsize=None)
-def grader_version():
-    """Digest of the grader's and the reference's code: results of another version are stale."""
-    digest = hashlib.sha256()
-    for package in ("autograder", "solutions"):
-        for path in sorted((REPO_ROOT / package).rglob("*.py")):
-            digest.update(path.relative_to(REPO_ROOT).as_posix().encode())
-            digest.update(path.read_bytes())
-    return digest.hexdigest()[:16]
 
 
 def fingerprint(folder):
@@ -134,7 +124,8 @@ def grade_all(submissions, out_dir, jobs=None, regrade=False):
     """
     out_dir = Path(out_dir)
     folders = student_folders(submissions)
-    jobs = max(1, jobs or os.cpu_count() or 1)
+    ensure_expected()
+    jobs = min(max(1, jobs or os.cpu_count() or 1), max(len(folders), 1))
     progress = Progress(len(folders))
     rows, todo = [], []
     for folder in folders:
@@ -144,7 +135,12 @@ def grade_all(submissions, out_dir, jobs=None, regrade=False):
             progress.step(folder.name, previous, skipped=True)
         else:
             todo.append(folder)
-    if todo:
+    if todo and jobs == 1:  # in this process: one grader's memory, not two
+        for folder in todo:
+            student, document = grade_one(folder, out_dir)
+            rows.append((student, document))
+            progress.step(student, document)
+    elif todo:
         context = multiprocessing.get_context("spawn")
         with concurrent.futures.ProcessPoolExecutor(max_workers=min(jobs, len(todo)),
                                                     mp_context=context) as pool:

@@ -4,6 +4,7 @@ import importlib
 from ..catalog import NOTEBOOKS
 from ..sandbox.session import Sandbox
 from ..testing.run import run_tests
+from .expected import key, load_expected
 from .hidden import hidden_figures, hidden_tests
 from .references import dependencies, given_chunks, reference_chunks, secret_lines
 
@@ -18,7 +19,16 @@ class Reference:
 
     def __init__(self, notebook):
         self.notebook = notebook
-        self.module = importlib.import_module(notebook.reference)
+        self._expected = load_expected(notebook)
+
+    @property
+    def module(self):
+        """The reference module (imported only when a check needs more than the expected values)."""
+        return importlib.import_module(self.notebook.reference)
+
+    def expected(self, test):
+        """The reference's values of a test's calls, computed beforehand (by call index)."""
+        return self._expected.get(key(test), {})
 
     def dependencies(self, function):
         return dependencies(self.notebook, function)

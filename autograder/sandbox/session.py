@@ -23,6 +23,9 @@ from ..catalog import CH02
 
 HERE = Path(__file__).resolve().parent
 MAX_LINE = 64 << 20
+#: Resident memory a worker and its children may use; with the grader itself, grading one
+#: submission fits Gradescope's 768 MB.
+MEMORY_MB = 2000
 OUTPUT_KEPT = 8 << 10
 
 
@@ -93,11 +96,38 @@ class Ended(EOFError):
         self.signal, self.code = message.get("signal"), message.get("code")
 
 
-class _Lines:
-    """JSON lines from a pipe, each awaited with a deadline."""
+class MemoryExceeded(Exception):
+    """The worker's processes used more memory than allowed (and were stopped)."""
 
-    def __init__(self, fd):
-        self.fd, self.buffer = fd, b""
+
+def _resident_mb(root):
+    """Resident memory of a process and all its descendants, in MB."""
+    children, sizes = {}, {}
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            with open(f"/proc/{entry}/stat") as handle:
+                fields = handle.read().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        children.setdefault(int(fields[1]), []).append(int(entry))
+        sizes[int(entry)] = int(fields[21]) * os.sysconf("SC_PAGE_SIZE")
+    total, todo = 0, [root]
+    while todo:
+        pid = todo.pop()
+        total += sizes.get(pid, 0)
+        todo.extend(children.get(pid, []))
+    return total / 2**20
+
+
+class _Lines:
+    """JSON lines from a pipe, each awaited with a deadline, watching the worker's memory."""
+
+    POLL = 0.1
+
+    def __init__(self, fd, memory_mb):
+        self.fd, self.buffer, self.memory_mb, self.worker = fd, b"", memory_mb, None
 
     def next(self, timeout):
         """The next message; ``Ended`` when the worker's end is reported instead."""
@@ -112,9 +142,11 @@ class _Lines:
             left = deadline - time.monotonic()
             if left <= 0:
                 raise TimeoutError
-            ready, _, _ = select.select([self.fd], [], [], left)
+            ready, _, _ = select.select([self.fd], [], [], min(left, self.POLL))
             if not ready:
-                raise TimeoutError
+                if self.worker and _resident_mb(self.worker) > self.memory_mb:
+                    raise MemoryExceeded
+                continue
             data = os.read(self.fd, 1 << 20)
             if not data:
                 raise EOFError
@@ -134,7 +166,7 @@ class Sandbox:
         Seconds a child may take to load the student's definitions.
     """
 
-    def __init__(self, load_timeout=60.0, memory_mb=512):
+    def __init__(self, load_timeout=60.0, memory_mb=MEMORY_MB):
         self.load_timeout = load_timeout
         self.memory_mb = memory_mb
         self.scratch = Path(tempfile.mkdtemp(prefix="ch02-grading-"))
@@ -243,20 +275,21 @@ class Sandbox:
         payload = json.dumps({"student": student, "reference": list(reference),
                               "from_reference": list(from_reference), "given": list(given),
                               "cases": cases[start:], "workdir": str(workdir),
-                              "memory_mb": self.memory_mb}).encode()
+                              # Address space, a backstop: JAX reserves far more than it touches.
+                              "memory_mb": 4 * self.memory_mb}).encode()
         writer = threading.Thread(target=_write_all, args=(payload_w, payload), daemon=True)
         writer.start()
         drain = _OutputDrain(output_r)
         drain.start()
-        lines = _Lines(results_r)
+        lines = _Lines(results_r, self.memory_mb)
         problems, index, calls, worker = [], start, [], None
         try:
             try:
-                worker = lines.next(10).get("pid")
+                worker = lines.worker = lines.next(10).get("pid")
                 problems = lines.next(self.load_timeout).get("problems", [])
-            except (TimeoutError, EOFError, ValueError, KeyError) as exc:
+            except (TimeoutError, EOFError, ValueError, KeyError, MemoryExceeded) as exc:
                 # Loading is shared by every case: when it fails, they all fail.
-                failed = _failure(exc, self.load_timeout, "loading your definitions")
+                failed = _failure(exc, self.load_timeout, "loading your definitions", self.memory_mb)
                 result.cases.extend(_finish_case([], case, failed) for case in cases[start:])
                 return len(cases), problems, drain.text()
             for index in range(start, len(cases)):
@@ -267,8 +300,8 @@ class Sandbox:
                     raise ValueError("out of step")
                 result.cases.append(calls)
             index = len(cases)
-        except (TimeoutError, EOFError, ValueError, KeyError) as exc:
-            failed = _failure(exc, cases[index].get("timeout", 30), "this call")
+        except (TimeoutError, EOFError, ValueError, KeyError, MemoryExceeded) as exc:
+            failed = _failure(exc, cases[index].get("timeout", 30), "this call", self.memory_mb)
             result.cases.append(_finish_case(calls, cases[index], failed))
             index += 1
         finally:
@@ -341,7 +374,9 @@ def _call_result(message):
                                        f"{message.get('message', '')}{where}"[:400])
 
 
-def _failure(exc, timeout, during):
+def _failure(exc, timeout, during, memory_mb):
+    if isinstance(exc, MemoryExceeded):
+        return CallResult("memory", message=f"{during} stopped: memory limit exceeded ({memory_mb} MB)")
     if isinstance(exc, TimeoutError):
         return CallResult("timeout", message=f"{during} timed out after {timeout:g} s")
     if isinstance(exc, Ended) and exc.signal is not None:

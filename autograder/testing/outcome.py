@@ -14,15 +14,20 @@ class Outcome:
     student : list of autograder.sandbox.session.CallResult
     reference_module : module
         The ``solutions`` module of the notebook.
+    expected : dict, optional
+        The reference's values computed beforehand, by call index.
     """
 
     test: object
     student: list
     reference_module: object
+    expected: dict = field(default_factory=dict)
     _reference: dict = field(default_factory=dict)
 
     def reference(self, index):
         """The reference's value for call ``index`` (cached)."""
+        if index in self.expected:
+            return self.expected[index]
         if index not in self._reference:
             call = self.test.calls[index]
             args = [self._resolve(a) for a in call.args]

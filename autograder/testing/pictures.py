@@ -18,7 +18,7 @@ def png_data_uri(figure):
     return "data:image/png;base64," + base64.b64encode(buffer.getvalue()).decode()
 
 
-def draw_all(figures, tests, results, module):
+def draw_all(figures, tests, results, reference):
     """The pictures whose test ran, as (title, data URI); pictures of malformed values are skipped.
 
     Parameters
@@ -28,8 +28,8 @@ def draw_all(figures, tests, results, module):
         Tests by ``<function>::<name>``.
     results : dict of str to list of CallResult
         The student's results, by the same key.
-    module : module or None
-        The reference module (for the reference's curves).
+    reference : object
+        The run's reference (``module``, ``expected(test)``), for the reference's curves.
 
     Returns
     -------
@@ -40,7 +40,9 @@ def draw_all(figures, tests, results, module):
         if figure.test not in results:
             continue
         try:
-            drawn = figure.draw(Outcome(tests[figure.test], results[figure.test], module), plt.subplots)
+            test = tests[figure.test]
+            outcome = Outcome(test, results[figure.test], reference.module, reference.expected(test))
+            drawn = figure.draw(outcome, plt.subplots)
         except Exception:  # the student's values cannot be drawn: no picture, nothing else lost
             plt.close("all")
             continue

@@ -61,6 +61,9 @@ class NoReference:
     def scrub(self, text):
         return text
 
+    def expected(self, test):
+        return {}
+
 
 def test_name(notebook, test):
     """``<notebook stem>::<function>::<test name>``, as the contract requires."""
@@ -85,9 +88,9 @@ def _zero(notebook, tests, reason):
             for t in tests]
 
 
-def _score(notebook, test, results, module):
+def _score(notebook, test, outcome):
     try:
-        score = test.check(Outcome(test, results, module))
+        score = test.check(outcome)
     except Exception as exc:  # the student's value broke a check: it earns nothing
         score = Score(0.0, f"the returned value could not be checked ({type(exc).__name__})")
     fraction = min(max(float(score.fraction), 0.0), 1.0)
@@ -147,11 +150,11 @@ def run_tests(notebook, path, tests, sandbox, reference=None, figures=()):
             load_notes = _load_notes(batch.load_problems)
         for test, results in zip(group, batch.cases):
             raw[f"{test.function}::{test.name}"] = results
-            result = _score(notebook, test, results, reference.module)
+            result = _score(notebook, test, Outcome(test, results, reference.module, reference.expected(test)))
             result.output = reference.scrub(result.output)
             scored[id(test)] = result
     by_name = {f"{t.function}::{t.name}": t for t in tests}
-    pictures = draw_all(figures, by_name, raw, reference.module) if figures else []
+    pictures = draw_all(figures, by_name, raw, reference) if figures else []
     return NotebookResult(notebook.stem, [scored[id(t)] for t in tests],
                           [reference.scrub(n) for n in extraction.problems + (load_notes or [])],
                           figures=pictures)

@@ -13,8 +13,8 @@ import pytest
 from autograder.assign.examples import build_examples
 from autograder.catalog import NOTEBOOKS, REPO_ROOT
 from autograder.grade.batch import grade_all
+from conftest import EXAMPLES
 
-EXAMPLES = REPO_ROOT / "examples" / "submissions"
 
 # Gradescope's results.json, as its autograder specification describes it.
 GRADESCOPE_SCHEMA = {
@@ -39,11 +39,14 @@ GRADESCOPE_SCHEMA = {
     },
 }
 
-@pytest.fixture(scope="module")
-def graded(tmp_path_factory):
-    out = tmp_path_factory.mktemp("grades")
-    rows = grade_all(EXAMPLES, out, jobs=2)
-    return out, dict(rows)
+#: Scores of the student with realistic mistakes (one or two per notebook, see examples.MISTAKES).
+REALISTIC_MISTAKES = {"unicycle_optimal_control": 19.0, "analytic_problems": 12.0, "zermelos_problem": 14.5,
+                      "free_final_time_optimal_control": 6.0, "differentially_flat_planar_quadrotor": 12.0}
+
+
+@pytest.fixture
+def graded(graded_examples):
+    return graded_examples
 
 
 def read_csv(path):
@@ -88,7 +91,7 @@ def test_exact_scores_of_the_example_class(graded):
     out, _ = graded
     rows = {r["student"]: r for r in read_csv(out / "grades.csv")}
     full = rows["full_marks"]
-    assert float(full["total"]) == float(full["max_total"]) > 0
+    assert float(full["total"]) == float(full["max_total"]) == 100.0
     assert float(rows["untouched_starters"]["total"]) == 0.0
     partial = rows["partial_submission"]
     for nb in NOTEBOOKS:

@@ -93,7 +93,7 @@ TESTS = (
                  for a, b in WEIGHTS[:2] for case in _violations(a, b)),
          _detection_check),
     Test("free_final_time_double_integrator_bcs", "solve_bvp",
-         "solve_bvp with your dynamics and boundary conditions finds the optimal final time.", 2,
+         "solve_bvp with your dynamics and boundary conditions finds the optimal final time.", 4,
          tuple(Call("final_time", (a, b)) for a, b in WEIGHTS),
          per_call(_final_time), isolated=False, drivers=("initial_guess", "solve", "final_time")),
 )

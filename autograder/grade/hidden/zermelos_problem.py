@@ -4,8 +4,6 @@ Both transcriptions are graded on what any correct solver must deliver:
 a feasible discrete trajectory (Euler dynamics, boundary conditions, bounds)
 whose cost is the optimum. The reference's solution is used only for its cost.
 """
-from functools import lru_cache
-
 import numpy as np
 
 from solutions import zermelos_problem as ref
@@ -19,20 +17,13 @@ FEASIBLE = 1e-5      # constraint violation allowed
 OPTIMAL = 1e-3       # relative excess cost allowed over the reference optimum
 
 
-@lru_cache(maxsize=None)
-def optimum(t_f, N, u_max):
-    """The reference's optimal cost for one setting."""
-    u = ref.zermelo_direct_shooting(t_f, N, u_max, verbose=False)
-    return ref.discrete_cost(u, t_f)
-
-
 def _straight_line_guess(N):
     """A warm start that is not the answer: states on the straight line, a constant heading."""
     s = np.linspace(0.0, 1.0, N + 1)
     return np.concatenate([ref.M * s, ref.l * s, np.full(N, 0.4)])
 
 
-def _grade_trajectory(x, y, u, setting):
+def _grade_trajectory(x, y, u, setting, optimum):
     t_f, N, u_max = setting
     if x.shape != (N + 1,) or y.shape != (N + 1,) or u.shape != (N,):
         return 0.0, f"expected x, y of shape ({N + 1},) and u of shape ({N},)"
@@ -43,14 +34,15 @@ def _grade_trajectory(x, y, u, setting):
                                                    "control_bounds") if report[name] > FEASIBLE]
     if broken:
         return 0.0, f"the solution is not feasible ({', '.join(broken)} violated)"
-    excess = (report["cost"] - optimum(*setting)) / optimum(*setting)
+    excess = (report["cost"] - optimum) / optimum
     if excess > OPTIMAL:
         return 0.5, f"feasible, but the cost is {100 * excess:.2g}% above the optimum"
     return 1.0, ""
 
 
 def _check_all(trajectory):
-    """A check scoring each call's trajectory: half for feasibility, half for optimality."""
+    """A check scoring each call's trajectory: half for feasibility, half for optimality (the
+    reference's solution of the same call gives the optimal cost)."""
     def check(outcome):
         fractions, messages = [], []
         for i, setting in enumerate(outcome.test_settings):
@@ -65,7 +57,8 @@ def _check_all(trajectory):
                 fractions.append(0.0)
                 messages.append("the returned value does not have the documented form")
                 continue
-            fraction, message = _grade_trajectory(x, y, u, setting)
+            optimum = ref.discrete_cost(trajectory(outcome.reference(i), setting)[2], setting[0])
+            fraction, message = _grade_trajectory(x, y, u, setting, optimum)
             fractions.append(fraction)
             if message:
                 messages.append(f"(t_f, N, u_max) = {setting}: {message}")
@@ -103,13 +96,13 @@ TESTS = (
                  "feasible (Euler dynamics, boundary conditions, bounds) and optimal.", 6,
                  SETTINGS, _collocation),
     _solver_test("zermelo_direct_collocation", "warm_start",
-                 "Direct collocation from a given initial guess z0 reaches a feasible optimum.", 2,
+                 "Direct collocation from a given initial guess z0 reaches a feasible optimum.", 3,
                  SETTINGS[:2], _collocation, warm=lambda s: {"z0": _straight_line_guess(s[1])}),
     _solver_test("zermelo_direct_shooting", "solve",
                  "Direct shooting for (t_f, N, u_max) = (10, 20, 1), (10, 20, 0.75) and (10, 16, 1): "
                  "the Euler rollout of your controls is feasible and optimal.", 6,
                  SETTINGS, _shooting),
     _solver_test("zermelo_direct_shooting", "warm_start",
-                 "Direct shooting from a given initial guess u0 reaches a feasible optimum.", 2,
+                 "Direct shooting from a given initial guess u0 reaches a feasible optimum.", 3,
                  SETTINGS[:2], _shooting, warm=lambda s: {"u0": np.full(s[1], 0.5)}),
 )

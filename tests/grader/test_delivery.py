@@ -1,0 +1,144 @@
+"""What leaves the repository: Gradescope's zip, the student release, and the feedback pages."""
+import base64
+import io
+import json
+import shutil
+import subprocess
+import sys
+import zipfile
+from html.parser import HTMLParser
+
+import nbformat
+import pytest
+from PIL import Image
+
+from autograder.assign.gradescope import build_gradescope_zip
+from autograder.assign.release import build_student_release
+from autograder.assign.solved import solve_notebook
+from autograder.catalog import BY_STEM, NOTEBOOKS
+from autograder.grade.references import secret_lines
+from test_batch import GRADESCOPE_SCHEMA
+
+import jsonschema
+
+
+def test_gradescope_zip_grades_a_simulated_autograder_tree(tmp_path):
+    archive = tmp_path / "autograder.zip"
+    names = build_gradescope_zip(archive)
+    assert {"setup.sh", "run_autograder", "pyproject.toml"} <= set(names)
+    root = tmp_path / "autograder"
+    with zipfile.ZipFile(archive) as z:
+        z.extractall(root / "source")
+        assert z.getinfo("run_autograder").external_attr >> 16 & 0o111
+    (root / "submission" / "nested").mkdir(parents=True)
+    nbformat.write(solve_notebook(BY_STEM["analytic_problems"]),
+                   root / "submission" / "nested" / "analytic_problems.ipynb")
+    (root / "submission" / "notes.txt").write_text("ignored")
+    run = subprocess.run(["bash", str(root / "source" / "run_autograder")], capture_output=True, text=True,
+                         env={"AUTOGRADER_ROOT": str(root), "AUTOGRADER_PYTHON": sys.executable,
+                              "PATH": "/usr/bin:/bin"}, timeout=600)
+    assert run.returncode == 0, run.stderr[-2000:]
+    document = json.loads((root / "results" / "results.json").read_text())
+    jsonschema.validate(document, GRADESCOPE_SCHEMA)
+    analytic = [t for t in document["tests"] if t["name"].startswith("analytic_problems::")]
+    assert analytic and all(t["status"] == "passed" for t in analytic)
+    others = [t for t in document["tests"] if not t["name"].startswith("analytic_problems::")]
+    assert others and all("not submitted" in t["output"] for t in others)
+
+
+@pytest.fixture(scope="module")
+def release(tmp_path_factory):
+    out = tmp_path_factory.mktemp("release") / "student"
+    build_student_release(out)
+    return out
+
+
+def test_student_release_holds_no_solutions(release):
+    files = [p for p in release.rglob("*") if p.is_file()]
+    relative = {p.relative_to(release).as_posix() for p in files}
+    assert not any(r.startswith(("solutions/", "autograder/grade/", "autograder/assign/")) for r in relative)
+    assert {nb.path for nb in NOTEBOOKS} <= relative and "ch02/utils.py" in relative
+    secret = set().union(*(secret_lines(nb) for nb in NOTEBOOKS))
+    for path in files:
+        text = path.read_text(errors="ignore")
+        quoted = [line for line in secret if line in text]
+        assert not quoted, f"{path.relative_to(release)} quotes the reference: {quoted[:3]}"
+
+
+def test_self_check_runs_from_inside_the_release(release):
+    where = subprocess.run([sys.executable, "-c", "import autograder; print(autograder.__file__)"],
+                           cwd=release, capture_output=True, text=True)
+    assert where.stdout.startswith(str(release))
+    check = subprocess.run([sys.executable, "-m", "autograder", "check", "ch02/zermelos_problem.ipynb"],
+                           cwd=release, capture_output=True, text=True, timeout=300)
+    assert check.returncode == 0, check.stderr[-2000:]
+    assert "not implemented yet" in check.stdout and "hidden tests" in check.stdout
+
+
+class _Page(HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.images, self.links, self.external = [], [], []
+
+    def handle_starttag(self, tag, attrs):
+        attrs = dict(attrs)
+        if tag == "img":
+            self.images.append(attrs.get("src", ""))
+        if tag == "a":
+            self.links.append(attrs.get("href", ""))
+        if tag in ("script", "link") or (tag == "img" and not attrs.get("src", "").startswith("data:")):
+            self.external.append(tag)
+
+
+def parse(path):
+    page = _Page()
+    page.feed(path.read_text())
+    return page
+
+
+def decode_png(uri):
+    assert uri.startswith("data:image/png;base64,")
+    image = Image.open(io.BytesIO(base64.b64decode(uri.split(",", 1)[1])))
+    image.verify()
+    return image.size
+
+
+def test_feedback_pages_are_self_contained_and_their_pictures_decode(graded_examples):
+    out, documents = graded_examples
+    index = parse(out / "index.html")
+    assert not index.external and len(index.images) == 1 and decode_png(index.images[0])
+    assert sorted(index.links) == sorted(f"{s}/feedback.html" for s in documents)
+    full = parse(out / "full_marks" / "feedback.html")
+    assert not full.external and len(full.images) >= 5
+    for uri in full.images:
+        width, height = decode_png(uri)
+        assert width > 100 and height > 100
+    text = (out / "realistic_mistakes" / "feedback.html").read_text()
+    assert "Failed:" in text and "✗" in text
+
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+HEADLESS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+            "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+
+
+@pytest.mark.skipif(CHROMIUM is None and not __import__("os").environ.get("CI"),
+                    reason="Chromium is installed by .ci/run")
+def test_pages_render_in_a_headless_browser(graded_examples, tmp_path):
+    out, _ = graded_examples
+    assert CHROMIUM, "CI must have Chromium"
+    probe = ("<script>window.onload = () => { const imgs = [...document.images];"
+             "document.title = 'decoded ' + imgs.filter(i => i.complete && i.naturalWidth > 0).length"
+             " + ' of ' + imgs.length; };</script>")
+    for page in (out / "index.html", out / "full_marks" / "feedback.html"):
+        copy = tmp_path / page.name
+        copy.write_text(page.read_text().replace("</body>", probe + "</body>"))
+        common = [CHROMIUM, *HEADLESS, f"--user-data-dir={tmp_path / 'profile'}"]
+        dom = subprocess.run([*common, "--virtual-time-budget=5000", "--dump-dom", copy.as_uri()],
+                             capture_output=True, text=True, timeout=120).stdout
+        counts = dom.split("<title>decoded ", 1)[1].split("</title>", 1)[0].split(" of ")
+        assert counts[0] == counts[1] and int(counts[1]) >= 1
+        shot = tmp_path / f"{page.stem}.png"
+        subprocess.run([*common, f"--screenshot={shot}", "--window-size=1000,1400", page.as_uri()],
+                       capture_output=True, timeout=120)
+        assert Image.open(shot).size == (1000, 1400)
