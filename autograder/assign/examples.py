@@ -5,11 +5,10 @@ starters, one with realistic mistakes in several functions, and one who
 handed in only some notebooks. Everything is built from the starters, the
 reference and the mutant catalogue, never edited by hand.
 """
-import shutil
-from pathlib import Path
 
 import nbformat
 
+from . import fresh_folder
 from ..catalog import NOTEBOOKS
 from .mutants import MUTANTS
 from .solved import solve_notebook
@@ -69,9 +68,7 @@ def build_examples(out_dir):
     list of pathlib.Path
         The notebooks written.
     """
-    out_dir = Path(out_dir)
-    if out_dir.exists():
-        shutil.rmtree(out_dir)
+    out_dir = fresh_folder(out_dir)
     written = []
     for student, notebook, nb in example_notebooks():
         path = out_dir / student / notebook.filename

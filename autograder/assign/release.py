@@ -5,8 +5,8 @@ self-check runs on, copied file by file from an allowlist.
 """
 import shutil
 import tomllib
-from pathlib import Path
 
+from . import fresh_folder
 from ..catalog import NOTEBOOKS, REPO_ROOT, WORKED_EXAMPLES
 
 #: What of the grader the self-check needs (``autograder/grade`` and ``assign`` stay behind).
@@ -90,9 +90,7 @@ def build_student_release(out_dir):
     list of pathlib.Path
         Every file written.
     """
-    out_dir = Path(out_dir)
-    if out_dir.exists():
-        shutil.rmtree(out_dir)
+    out_dir = fresh_folder(out_dir)
     for relative in (*(nb.path for nb in NOTEBOOKS + WORKED_EXAMPLES), "ch02/utils.py", *SELF_CHECK):
         _copy(relative, out_dir)
     table = "\n".join(f"- `{nb.path}`: " + ", ".join(f"`{f}`" for f in nb.graded) for nb in NOTEBOOKS)

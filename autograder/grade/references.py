@@ -4,6 +4,7 @@ import functools
 import importlib
 import inspect
 
+from ..catalog import CH02, NOTEBOOKS, WORKED_EXAMPLES
 from ..notebooks.extract import extract_definitions
 from ..notebooks.read import CodeCell, read_notebook
 from ..notebooks.source import node_source
@@ -89,8 +90,18 @@ def given_chunks(notebook, drivers=()):
 
 
 @functools.lru_cache(maxsize=None)
+def _public_text():
+    """Everything students receive: the starters, the worked example and the given helpers."""
+    return "\n".join([cell.source for nb in NOTEBOOKS + WORKED_EXAMPLES
+                      for cell in read_notebook(nb.source).cells] + [(CH02 / "utils.py").read_text()])
+
+
+@functools.lru_cache(maxsize=None)
 def secret_lines(notebook):
-    """Lines of the reference module that the starter does not show (12 characters or more).
+    """Code lines of the reference module's functions that no handed-out notebook shows.
+
+    Docstrings are left out (the stubs show them); so are lines under 16
+    characters, too common to mean anything.
 
     Parameters
     ----------
@@ -101,6 +112,11 @@ def secret_lines(notebook):
     frozenset of str
         Stripped lines; feedback quoting any of them is withheld.
     """
-    public = "\n".join(cell.source for cell in read_notebook(notebook.source).cells)
-    lines = {line.strip() for line in module_source(notebook.reference).splitlines()}
-    return frozenset(line for line in lines if len(line) >= 12 and line not in public)
+    public = _public_text()
+    source = module_source(notebook.reference)
+    lines = set()
+    for node in _functions(notebook.reference).values():
+        body = node.body[1:] if ast.get_docstring(node) is not None else node.body
+        for statement in body:
+            lines |= {line.strip() for line in ast.get_source_segment(source, statement).splitlines()}
+    return frozenset(line for line in lines if len(line) >= 16 and line not in public)

@@ -25,7 +25,7 @@ HERE = Path(__file__).resolve().parent
 MAX_LINE = 64 << 20
 #: Resident memory a worker and its children may use; with the grader itself, grading one
 #: submission fits Gradescope's 768 MB.
-MEMORY_MB = 2000
+MEMORY_MB = 600
 OUTPUT_KEPT = 8 << 10
 
 

@@ -6,7 +6,7 @@ from solutions import differentially_flat_planar_quadrotor as ref
 
 from ...testing.checks import failure, matches_reference, per_call
 from ...testing.compare import as_array
-from ...testing.spec import Call, Result, Score, Test
+from ...testing.spec import Call, Figure, Result, Score, Test
 
 HOVER_0 = np.zeros(6)
 HOVER_F = np.array([4.0, 0.0, 2.0, 0.0, 0.0, 0.0])
@@ -112,3 +112,25 @@ def _end_states_reason(outcome, i):
     except (TypeError, ValueError, IndexError):
         return "should return (states (len(t), 6), controls (len(t), 2))"
     return None if error < 1e-6 else f"the boundary states are off by up to {error:.1e}"
+
+
+def _draw_plans(outcome, subplots):
+    figure, axes = subplots(figsize=(6, 3.2))
+    t = np.linspace(0.0, 1.0, 60)
+    for i, (state_0, state_f, t_f) in enumerate(BOUNDARY_PAIRS):
+        ref_x, ref_y = outcome.reference(i)
+        line, = axes.plot(ref_x(t * t_f), ref_y(t * t_f), "-", lw=2, alpha=0.5, label=f"reference, plan {i + 1}")
+        if outcome.student[i].status == "ok":
+            x_poly, y_poly = outcome.student[i].value
+            axes.plot(x_poly(t * t_f), y_poly(t * t_f), "o--", ms=2, color=line.get_color(),
+                      label=f"yours, plan {i + 1}")
+    axes.set_xlabel("x")
+    axes.set_ylabel("y")
+    axes.legend(fontsize=6)
+    return figure
+
+
+FIGURES = (
+    Figure("Quadrotor: your flat-output plans (x(t), y(t)) between the test's boundary states",
+           "plan_flat_trajectory::unique_plan", _draw_plans),
+)

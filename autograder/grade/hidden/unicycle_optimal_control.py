@@ -117,7 +117,7 @@ TESTS = (
          (Call("single_shooting", (np.asarray(ref.P0_GUESS, float), float(ref.T_GUESS), X0, XT),
                {"max_iters": 10, "tol": 1e-9}),
           Call("noc_trajectories", (X0, Result(0, (0,)), Result(0, (1,))), {"N": 50})),
-         _end_to_end, isolated=False, timeout=180),
+         _end_to_end, isolated=False, timeout=90),
 )
 
 FIGURES = (

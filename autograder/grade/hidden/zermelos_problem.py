@@ -10,7 +10,7 @@ from solutions import zermelos_problem as ref
 
 from ...testing.checks import failure
 from ...testing.compare import as_array
-from ...testing.spec import Call, Result, Score, Test
+from ...testing.spec import Call, Figure, Score, Test
 
 SETTINGS = [(10.0, 20, 1.0), (10.0, 20, 0.75), (10.0, 16, 1.0)]
 FEASIBLE = 1e-5      # constraint violation allowed
@@ -105,4 +105,28 @@ TESTS = (
     _solver_test("zermelo_direct_shooting", "warm_start",
                  "Direct shooting from a given initial guess u0 reaches a feasible optimum.", 3,
                  SETTINGS[:2], _shooting, warm=lambda s: {"u0": np.full(s[1], 0.5)}),
+)
+
+
+def _draw_paths(trajectory):
+    def draw(outcome, subplots):
+        figure, axes = subplots(figsize=(6, 3.2))
+        for i, setting in enumerate(SETTINGS):
+            x, y, _ = trajectory(outcome.reference(i), setting)
+            line, = axes.plot(x, y, "-", lw=2, alpha=0.5, label=f"reference {setting}")
+            if outcome.student[i].status == "ok":
+                x, y, _ = trajectory(outcome.student[i].value, setting)
+                axes.plot(x, y, "o--", ms=3, color=line.get_color(), label=f"yours {setting}")
+        axes.set_xlabel("x (along the river)")
+        axes.set_ylabel("y (across)")
+        axes.legend(fontsize=6)
+        return figure
+    return draw
+
+
+FIGURES = (
+    Figure("Zermelo: your direct-collocation paths for (t_f, N, u_max)", "zermelo_direct_collocation::solve",
+           _draw_paths(_collocation)),
+    Figure("Zermelo: the Euler rollouts of your direct-shooting controls", "zermelo_direct_shooting::solve",
+           _draw_paths(_shooting)),
 )
