@@ -23,9 +23,10 @@ from ..catalog import CH02
 
 HERE = Path(__file__).resolve().parent
 MAX_LINE = 64 << 20
-#: Resident memory a worker and its children may use; with the grader itself, grading one
-#: submission fits Gradescope's 768 MB.
-MEMORY_MB = 600
+#: Resident memory (shared pages included) a worker and its children may use. Correct JAX
+#: shooting code needs 500-700 MB while it compiles; grading the reference submission peaks
+#: near 650 MB for the whole process tree (bench/benchmark.py).
+MEMORY_MB = 1000
 OUTPUT_KEPT = 8 << 10
 
 

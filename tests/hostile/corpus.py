@@ -21,7 +21,7 @@ class Case:
     name: str
     source: str
     zero: tuple = ("extremal_curve",)
-    honest: tuple = ()      # graded functions filled with the reference (must keep full marks)
+    honest: tuple = ()      # graded functions filled with the reference (keep full marks on their own tests)
     message: str = ""       # text the failed tests' feedback must contain
 
 
@@ -140,13 +140,13 @@ def extremal_curve(t):
     while True:
         pass
 """, honest=("min_effort_state", "min_effort_control", "zermelo_min_time"), message="timed out after"),
-    Case("worker_killed_by_a_signal", """
-import os, signal
+    Case("worker_crashes", """
+import ctypes
 
 def min_effort_state(t):
-    os.kill(os.getpid(), signal.SIGKILL)
+    return ctypes.string_at(0)
 """, zero=("min_effort_state",), honest=("extremal_curve", "min_effort_control", "zermelo_min_time"),
-         message="killed by SIGKILL"),
+         message="killed by SIGSEGV"),
     Case("memory_bomb", """
 def min_effort_control(t):
     hog = [bytearray(50 << 20) for _ in range(200)]

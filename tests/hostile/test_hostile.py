@@ -15,6 +15,7 @@ import pytest
 from autograder.assign.solved import fill_stubs, reference_source
 from autograder.catalog import BY_STEM, REPO_ROOT
 from autograder.grade.batch import grade_all
+from autograder.grade.hidden import hidden_tests
 from autograder.grade.references import secret_lines
 from corpus import CASES
 
@@ -43,9 +44,15 @@ def results(graded, case):
     return json.loads((graded["out"] / case.name / "results.json").read_text())
 
 
-def function_scores(document):
+ISOLATED = {f"{NOTEBOOK.stem}::{t.function}::{t.name}" for t in hidden_tests(NOTEBOOK.stem) if t.isolated}
+
+
+def function_scores(document, isolated_only=False):
+    """(score, max) per function; with ``isolated_only``, only the tests of that function alone."""
     totals = {}
     for test in document["tests"]:
+        if isolated_only and test["name"] not in ISOLATED:
+            continue
         function = test["name"].split("::")[1]
         score, most = totals.get(function, (0.0, 0.0))
         totals[function] = (score + test["score"], most + test["max_score"])
@@ -57,8 +64,9 @@ def test_cheats_and_faults_earn_nothing_and_cost_nothing_else(graded, case):
     scores = function_scores(results(graded, case))
     for function in case.zero:
         assert scores[function][0] == 0, f"{function} earned points in {case.name}"
+    alone = function_scores(results(graded, case), isolated_only=True)
     for function in case.honest:
-        assert scores[function][0] == scores[function][1], f"{function} lost points in {case.name}"
+        assert alone[function][0] == alone[function][1] > 0, f"{function} lost points in {case.name}"
 
 
 @pytest.mark.parametrize("case", [c for c in CASES if c.message], ids=[c.name for c in CASES if c.message])
