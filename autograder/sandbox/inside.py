@@ -99,14 +99,6 @@ def _resolve(arg, results, decode):
     return decode(arg)
 
 
-def _forget_compiled():
-    """Drop JAX's compiled programs between calls: each call traces anew anyway, and the
-    programs of earlier calls would otherwise pile up in memory."""
-    jax = sys.modules.get("jax")
-    if jax is not None:
-        jax.clear_caches()
-
-
 def _run_child(payload, results_fd):
     from wire import decode, dumps, encode  # after the fork: the zygote imported it already
 
@@ -149,7 +141,7 @@ def _run_child(payload, results_fd):
                 results.append(_FAILED)
                 send({"event": "result", "status": "error", "where": _student_frame(exc),
                       **_describe(exc)})
-            _forget_compiled()
+
         send({"event": "case_done"})
     out.close()
 
