@@ -22,6 +22,7 @@ sys.path.insert(0, str(REPO))
 
 from autograder.assign.solved import build_solved  # noqa: E402
 from autograder.catalog import NOTEBOOKS  # noqa: E402
+from autograder.grade.expected import ensure_expected  # noqa: E402
 
 PYTHON = sys.executable
 COPIES = 16
@@ -88,6 +89,9 @@ def main():
         for k in range(COPIES):
             shutil.copytree(one, many / f"student{k:02d}")
 
+        # The reference's values are computed once per grader version, not per submission:
+        # compute them before timing, as any run after the first finds them.
+        ensure_expected()
         notebooks = [str(work / "solved" / nb.path) for nb in NOTEBOOKS]
         baseline, _, _ = run([PYTHON, "-m", "jupyter", "nbconvert", "--execute", "--to", "notebook",
                               "--output-dir", str(work / "executed"), *notebooks],
