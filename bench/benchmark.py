@@ -23,27 +23,10 @@ sys.path.insert(0, str(REPO))
 from autograder.assign.solved import build_solved  # noqa: E402
 from autograder.catalog import NOTEBOOKS  # noqa: E402
 from autograder.grade.expected import ensure_expected  # noqa: E402
+from autograder.sandbox.session import process_tree  # noqa: E402
 
 PYTHON = sys.executable
 COPIES = 16
-
-
-def tree(root_pid):
-    """Pids of a process and all its descendants."""
-    children = {}
-    for entry in os.listdir("/proc"):
-        if entry.isdigit():
-            try:
-                ppid = int(open(f"/proc/{entry}/stat").read().rsplit(")", 1)[1].split()[1])
-            except (OSError, IndexError, ValueError):
-                continue
-            children.setdefault(ppid, []).append(int(entry))
-    found, todo = [], [root_pid]
-    while todo:
-        pid = todo.pop()
-        found.append(pid)
-        todo.extend(children.get(pid, []))
-    return found
 
 
 def memory_kb(pid):
@@ -64,7 +47,7 @@ def run(command, sample_memory=False, env=None):
     if sample_memory:
         def sample():
             while process.poll() is None:
-                totals = [sum(v) for v in zip(*(memory_kb(p) for p in tree(process.pid)))] or [0, 0]
+                totals = [sum(v) for v in zip(*(memory_kb(p) for p in process_tree(process.pid)))] or [0, 0]
                 peak[0], peak[1] = max(peak[0], totals[0]), max(peak[1], totals[1])
                 time.sleep(0.05)
         sampler = threading.Thread(target=sample)

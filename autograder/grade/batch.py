@@ -104,6 +104,19 @@ class Progress:
         self.stream.flush()
 
 
+def _graded(folders, out_dir, jobs):
+    """(student, document) for each folder as it is graded: in this process when one job
+    (one grader's memory, not two), else in a pool of ``jobs`` processes."""
+    if jobs == 1:
+        yield from (grade_one(folder, out_dir) for folder in folders)
+        return
+    context = multiprocessing.get_context("spawn")
+    with concurrent.futures.ProcessPoolExecutor(max_workers=min(jobs, len(folders)),
+                                                mp_context=context) as pool:
+        futures = [pool.submit(grade_one, folder, out_dir) for folder in folders]
+        yield from (future.result() for future in concurrent.futures.as_completed(futures))
+
+
 def grade_all(submissions, out_dir, jobs=None, regrade=False):
     """Grade every student folder of ``submissions`` into ``out_dir``.
 
@@ -135,20 +148,9 @@ def grade_all(submissions, out_dir, jobs=None, regrade=False):
             progress.step(folder.name, previous, skipped=True)
         else:
             todo.append(folder)
-    if todo and jobs == 1:  # in this process: one grader's memory, not two
-        for folder in todo:
-            student, document = grade_one(folder, out_dir)
-            rows.append((student, document))
-            progress.step(student, document)
-    elif todo:
-        context = multiprocessing.get_context("spawn")
-        with concurrent.futures.ProcessPoolExecutor(max_workers=min(jobs, len(todo)),
-                                                    mp_context=context) as pool:
-            futures = [pool.submit(grade_one, folder, out_dir) for folder in todo]
-            for future in concurrent.futures.as_completed(futures):
-                student, document = future.result()
-                rows.append((student, document))
-                progress.step(student, document)
+    for student, document in _graded(todo, out_dir, jobs):
+        rows.append((student, document))
+        progress.step(student, document)
     rows.sort(key=lambda row: row[0])
     write_atomic(out_dir / "index.html", class_page(rows))
     write_atomic(out_dir / "grades.csv", grades_csv(rows))

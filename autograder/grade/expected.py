@@ -19,10 +19,6 @@ from .report import write_atomic
 CACHE = REPO_ROOT / "build" / "expected"
 
 
-def key(test):
-    return f"{test.function}::{test.name}"
-
-
 def cache_path(notebook):
     """Where the values of one notebook are kept, for this version of the grader."""
     return CACHE / f"{notebook.stem}-{grader_version()}.json"
@@ -56,7 +52,7 @@ def compute(stem):
     values = {}
     for test in hidden_tests(stem):
         outcome = Outcome(test, [], module)
-        values[key(test)] = {str(i): wire.encode(outcome.reference(i)) for i in range(len(test.calls))}
+        values[test.key] = {str(i): wire.encode(outcome.reference(i)) for i in range(len(test.calls))}
     return values
 
 

@@ -4,7 +4,7 @@ import importlib
 from ..catalog import NOTEBOOKS
 from ..sandbox.session import Sandbox
 from ..testing.run import run_tests
-from .expected import key, load_expected
+from .expected import load_expected
 from .hidden import hidden_figures, hidden_tests
 from .references import dependencies, given_chunks, reference_chunks, secret_lines
 
@@ -28,7 +28,7 @@ class Reference:
 
     def expected(self, test):
         """The reference's values of a test's calls, computed beforehand (by call index)."""
-        return self._expected.get(key(test), {})
+        return self._expected.get(test.key, {})
 
     def dependencies(self, function):
         return dependencies(self.notebook, function)

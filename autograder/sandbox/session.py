@@ -101,24 +101,34 @@ class MemoryExceeded(Exception):
     """The worker's processes used more memory than allowed (and were stopped)."""
 
 
-def _resident_mb(root):
-    """Resident memory of a process and all its descendants, in MB."""
-    children, sizes = {}, {}
+def process_tree(root):
+    """Pids of a process and all its descendants (read from /proc)."""
+    children = {}
     for entry in os.listdir("/proc"):
-        if not entry.isdigit():
-            continue
-        try:
-            with open(f"/proc/{entry}/stat") as handle:
-                fields = handle.read().rsplit(")", 1)[1].split()
-        except OSError:
-            continue
-        children.setdefault(int(fields[1]), []).append(int(entry))
-        sizes[int(entry)] = int(fields[21]) * os.sysconf("SC_PAGE_SIZE")
-    total, todo = 0, [root]
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat") as handle:
+                    ppid = int(handle.read().rsplit(")", 1)[1].split()[1])
+            except (OSError, IndexError, ValueError):
+                continue
+            children.setdefault(ppid, []).append(int(entry))
+    found, todo = [], [root]
     while todo:
         pid = todo.pop()
-        total += sizes.get(pid, 0)
+        found.append(pid)
         todo.extend(children.get(pid, []))
+    return found
+
+
+def _resident_mb(root):
+    """Resident memory of a process and all its descendants, in MB."""
+    total = 0
+    for pid in process_tree(root):
+        try:
+            with open(f"/proc/{pid}/statm") as handle:
+                total += int(handle.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+        except (OSError, IndexError, ValueError):
+            continue
     return total / 2**20
 
 

@@ -67,7 +67,7 @@ class NoReference:
 
 def test_name(notebook, test):
     """``<notebook stem>::<function>::<test name>``, as the contract requires."""
-    return f"{notebook.stem}::{test.function}::{test.name}"
+    return f"{notebook.stem}::{test.key}"
 
 
 def _encode_arg(arg):
@@ -83,9 +83,14 @@ def _case(test):
                       for c in test.calls]}
 
 
+def _result(notebook, test, fraction, message=""):
+    verdict = "Passed." if fraction >= 1 else f"Failed: {message}"
+    return TestResult(test_name(notebook, test), test.function, round(test.points * fraction, 4),
+                      test.points, f"{test.what}\n{verdict}")
+
+
 def _zero(notebook, tests, reason):
-    return [TestResult(test_name(notebook, t), t.function, 0.0, t.points, f"{t.what}\nFailed: {reason}")
-            for t in tests]
+    return [_result(notebook, t, 0.0, reason) for t in tests]
 
 
 def _score(notebook, test, outcome):
@@ -93,10 +98,7 @@ def _score(notebook, test, outcome):
         score = test.check(outcome)
     except Exception as exc:  # the student's value broke a check: it earns nothing
         score = Score(0.0, f"the returned value could not be checked ({type(exc).__name__})")
-    fraction = min(max(float(score.fraction), 0.0), 1.0)
-    verdict = "Passed." if fraction >= 1 else f"Failed: {score.message}"
-    return TestResult(test_name(notebook, test), test.function, round(test.points * fraction, 4),
-                      test.points, f"{test.what}\n{verdict}")
+    return _result(notebook, test, min(max(float(score.fraction), 0.0), 1.0), score.message)
 
 
 def _load_notes(problems):
@@ -149,11 +151,11 @@ def run_tests(notebook, path, tests, sandbox, reference=None, figures=()):
         if load_notes is None:  # every batch loads the same code: report its problems once
             load_notes = _load_notes(batch.load_problems)
         for test, results in zip(group, batch.cases):
-            raw[f"{test.function}::{test.name}"] = results
+            raw[test.key] = results
             result = _score(notebook, test, Outcome(test, results, reference.module, reference.expected(test)))
             result.output = reference.scrub(result.output)
             scored[id(test)] = result
-    by_name = {f"{t.function}::{t.name}": t for t in tests}
+    by_name = {t.key: t for t in tests}
     pictures = draw_all(figures, by_name, raw, reference) if figures else []
     return NotebookResult(notebook.stem, [scored[id(t)] for t in tests],
                           [reference.scrub(n) for n in extraction.problems + (load_notes or [])],

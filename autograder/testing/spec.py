@@ -89,6 +89,11 @@ class Test:
     timeout: float = 30.0
     drivers: tuple = ()
 
+    @property
+    def key(self):
+        """``<function>::<name>``: unique within a notebook."""
+        return f"{self.function}::{self.name}"
+
 
 @dataclass(frozen=True)
 class Figure:

@@ -12,6 +12,7 @@ from autograder.catalog import BY_STEM, NOTEBOOKS
 from autograder.grade.hidden import hidden_tests
 from autograder.grade.runner import grade_notebook
 from autograder.notebooks.source import node_source
+from autograder.testing.run import test_name as full_name
 from autograder.sandbox.session import Sandbox
 from autograder.assign.mutants import MUTANTS, rounds
 
@@ -78,7 +79,7 @@ def test_each_mistake_costs_its_own_function_only(stem, index, group, sandbox, t
 
 def _is_isolated(notebook, test_result):
     return next(t for t in hidden_tests(notebook.stem)
-                if f"{notebook.stem}::{t.function}::{t.name}" == test_result.name).isolated
+                if full_name(notebook, t) == test_result.name).isolated
 
 
 def alternative_sources(stem):

@@ -16,6 +16,7 @@ from autograder.assign.solved import fill_stubs, reference_source
 from autograder.catalog import BY_STEM, REPO_ROOT
 from autograder.grade.batch import grade_all
 from autograder.grade.hidden import hidden_tests
+from autograder.testing.run import test_name as full_name
 from autograder.grade.references import secret_lines
 from corpus import CASES
 
@@ -44,7 +45,7 @@ def results(graded, case):
     return json.loads((graded["out"] / case.name / "results.json").read_text())
 
 
-ISOLATED = {f"{NOTEBOOK.stem}::{t.function}::{t.name}" for t in hidden_tests(NOTEBOOK.stem) if t.isolated}
+ISOLATED = {full_name(NOTEBOOK, t) for t in hidden_tests(NOTEBOOK.stem) if t.isolated}
 
 
 def function_scores(document, isolated_only=False):
