@@ -10,6 +10,7 @@ import traceback
 from pathlib import Path
 
 from ..catalog import NOTEBOOKS
+from ..sandbox.session import shared_zygote
 from .expected import ensure_expected
 from .version import grader_version
 from .feedback import class_page, student_page
@@ -57,6 +58,7 @@ def grade_one(folder, out_dir):
     A failure of the grader itself is recorded in the document (score 0, no
     fingerprint, so the next run tries again) rather than stopping the batch.
     """
+    shared_zygote()  # it loads the numerical libraries while the grader imports its own
     from .runner import grade_submission  # imported in the worker process only
     folder, out_dir = Path(folder), Path(out_dir)
     started = time.monotonic()

@@ -113,10 +113,10 @@ def secret_lines(notebook):
         Stripped lines; feedback quoting any of them is withheld.
     """
     public = _public_text()
-    source = module_source(notebook.reference)
+    source = module_source(notebook.reference).splitlines()
     lines = set()
     for node in _functions(notebook.reference).values():
         body = node.body[1:] if ast.get_docstring(node) is not None else node.body
-        for statement in body:
-            lines |= {line.strip() for line in ast.get_source_segment(source, statement).splitlines()}
+        for statement in body:  # whole lines: a statement in a body starts its line
+            lines |= {line.strip() for line in source[statement.lineno - 1:statement.end_lineno]}
     return frozenset(line for line in lines if len(line) >= 16 and line not in public)

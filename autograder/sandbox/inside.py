@@ -176,17 +176,27 @@ def _child(payload_fd, results_fd, output_fd, control, site_dirs):
     os._exit(0)
 
 
+def _use_compilation_cache(folder):
+    """Keep JAX's compiled programs in this submission's cache (the zygote compiled nothing yet)."""
+    jax = sys.modules.get("jax")
+    if jax is not None:
+        jax.config.update("jax_compilation_cache_dir", folder)
+
+
 def _worker(payload, results_fd, confined, site_dirs):
     """The process that runs student code: confined, limited, unprivileged."""
-    workdir = payload["workdir"]
+    workdir, cache = payload["workdir"], payload["jax_cache"]
     try:
         if confined:
-            os.chown(workdir, confine.UNPRIVILEGED, confine.UNPRIVILEGED)
+            for folder in (workdir, cache):
+                os.chown(folder, confine.UNPRIVILEGED, confine.UNPRIVILEGED)
             root = workdir + ".root"
             os.makedirs(root, exist_ok=True)
             code_dir = os.path.dirname(os.path.abspath(__file__))
-            confine.build_root(root, [sys.base_prefix, *site_dirs, code_dir], [workdir])
+            confine.build_root(root, [sys.base_prefix, *site_dirs, code_dir], [workdir, cache])
         os.chdir(workdir)
+        os.environ.update(HOME=workdir, TMPDIR=workdir)
+        _use_compilation_cache(cache)
         confine.set_limits(payload["memory_mb"])
         confine.drop_privileges()
         sys.stdout = io.TextIOWrapper(os.fdopen(1, "wb", buffering=0), write_through=True)

@@ -3,6 +3,7 @@
 A fault in one case (a time-out, a crash, garbage on the pipe) costs that case
 only: its child is killed and a new one takes the remaining cases.
 """
+import atexit
 import json
 import os
 import select
@@ -28,6 +29,13 @@ MAX_LINE = 64 << 20
 #: near 650 MB for the whole process tree (bench/benchmark.py).
 MEMORY_MB = 1000
 OUTPUT_KEPT = 8 << 10
+#: How JAX compiles in the sandbox (and, to share its compiled primitives, for the reference):
+#: single-threaded XLA, 64-bit, every program kept in the persistent compilation cache.
+COMPILATION_ENVIRONMENT = {"JAX_PLATFORMS": "cpu", "JAX_ENABLE_X64": "1",
+                           # LLVM's optimisations cost more compile time than they save on these small programs.
+                           "XLA_FLAGS": "--xla_cpu_multi_thread_eigen=false --xla_backend_optimization_level=0",
+                           "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS": "0",
+                           "JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES": "-1"}
 
 
 @dataclass
@@ -168,49 +176,43 @@ class _Lines:
         return wire.loads(line)
 
 
-class Sandbox:
-    """A zygote process, and the children it forks, confined to a scratch folder.
+class Zygote:
+    """The process that imports the numerical libraries once and forks a confined child per batch.
 
-    Parameters
-    ----------
-    load_timeout : float
-        Seconds a child may take to load the student's definitions.
+    It never runs student code (its children do), so one zygote serves every
+    submission a grading process handles. It starts loading at once; the
+    first batch waits for it.
     """
 
-    def __init__(self, load_timeout=60.0, memory_mb=MEMORY_MB):
-        self.load_timeout = load_timeout
-        self.memory_mb = memory_mb
-        self.scratch = Path(tempfile.mkdtemp(prefix="ch02-grading-"))
-        self.code_dir = self.scratch / "code"
+    def __init__(self):
+        self.home = Path(tempfile.mkdtemp(prefix="ch02-zygote-"))
+        self.code_dir = self.home / "code"
         self.code_dir.mkdir()
         for name in ("inside.py", "wire.py", "confine.py"):
             shutil.copy2(HERE / name, self.code_dir / name)
         shutil.copy2(CH02 / "utils.py", self.code_dir / "utils.py")
-        self.zygote = None
-        self.control = None
-        self.runs = 0
+        self.process = self.control = None
+        self.ready = False
+        self._start()
 
-    # -- the zygote ---------------------------------------------------------
     def _environment(self):
-        return {"PATH": "/usr/bin:/bin", "HOME": str(self.scratch), "LANG": "C.UTF-8",
-                "MPLBACKEND": "Agg", "JAX_PLATFORMS": "cpu", "JAX_ENABLE_X64": "1",
-                "MPLCONFIGDIR": str(self.scratch / "mpl"), "TMPDIR": str(self.scratch),
-                "PYTHONDONTWRITEBYTECODE": "1", "XLA_FLAGS": "--xla_cpu_multi_thread_eigen=false",
+        return {"PATH": "/usr/bin:/bin", "HOME": str(self.home), "LANG": "C.UTF-8",
+                "MPLBACKEND": "Agg", "MPLCONFIGDIR": str(self.home / "mpl"), "TMPDIR": str(self.home),
+                "PYTHONDONTWRITEBYTECODE": "1", **COMPILATION_ENVIRONMENT,
                 # One thread each: graders run in parallel, and threaded BLAS slows SLSQP tenfold here.
                 "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
     def _start(self):
         ours, theirs = socket.socketpair()
-        self.zygote = subprocess.Popen(
+        self.process = subprocess.Popen(
             [sys.executable, "-I", "-S", str(self.code_dir / "inside.py"), str(theirs.fileno()),
              *_site_dirs()],
-            pass_fds=[theirs.fileno()], cwd=self.scratch, env=self._environment(),
+            pass_fds=[theirs.fileno()], cwd=self.home, env=self._environment(),
             stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         theirs.close()
         self.control = ours
         self.control.settimeout(120)
-        if self._readline() != "ready":
-            raise RuntimeError("the sandbox did not start")
+        self.ready = False
 
     def _readline(self):
         data = b""
@@ -221,14 +223,20 @@ class Sandbox:
             data += part
         return data.decode().strip()
 
-    def _fork(self):
+    def fork(self):
+        """A new child: ``(pid, payload_w, results_r, output_r)``; the zygote restarts if it died."""
         for attempt in range(2):
-            if self.zygote is None or self.zygote.poll() is not None:
+            if self.process is None or self.process.poll() is not None:
+                self.close()
                 self._start()
             payload_r, payload_w = os.pipe()
             results_r, results_w = os.pipe()
             output_r, output_w = os.pipe()
             try:
+                if not self.ready:
+                    if self._readline() != "ready":
+                        raise EOFError
+                    self.ready = True
                 socket.send_fds(self.control, [b"run"], [payload_r, results_w, output_w])
                 pid = int(self._readline())
             except (OSError, EOFError, ValueError):
@@ -240,6 +248,67 @@ class Sandbox:
                 os.close(fd)
             return pid, payload_w, results_r, output_r
         raise RuntimeError("the sandbox could not start a worker")
+
+    def close(self):
+        """Stop the zygote process (a later fork starts another)."""
+        if self.process is not None:
+            self.process.kill()
+            self.process.wait()
+            self.process = None
+        if self.control is not None:
+            self.control.close()
+            self.control = None
+
+
+_shared = []
+
+
+def shared_zygote():
+    """This process's zygote, started on first use and stopped when the process exits."""
+    if not _shared:
+        _shared.append(Zygote())
+        atexit.register(_stop_shared)
+    return _shared[0]
+
+
+def _stop_shared():
+    for zygote in _shared:
+        zygote.close()
+        shutil.rmtree(zygote.home, ignore_errors=True)
+
+
+class Sandbox:
+    """Grading of one submission: batches of cases run by children of the shared zygote.
+
+    Each child is confined to a work folder of its own; the children of one
+    sandbox share a JAX compilation cache, so a program compiled for one
+    batch is not compiled again for the next (the cache starts empty, or with
+    the plain primitives compiled for the reference: nothing of one
+    submission reaches another).
+
+    Parameters
+    ----------
+    load_timeout : float
+        Seconds a child may take to load the student's definitions.
+    memory_mb : float
+        Resident memory a child and its processes may use.
+    zygote : Zygote, optional
+        Default: :func:`shared_zygote`.
+    seed_cache : pathlib.Path, optional
+        A folder of compiled programs copied into the cache first.
+    """
+
+    def __init__(self, load_timeout=60.0, memory_mb=MEMORY_MB, zygote=None, seed_cache=None):
+        self.load_timeout = load_timeout
+        self.memory_mb = memory_mb
+        self.zygote = zygote or shared_zygote()
+        self.scratch = Path(tempfile.mkdtemp(prefix="ch02-grading-"))
+        self.jax_cache = self.scratch / "jax-cache"
+        if seed_cache is not None and Path(seed_cache).is_dir():
+            shutil.copytree(seed_cache, self.jax_cache)
+        else:
+            self.jax_cache.mkdir()
+        self.runs = 0
 
     # -- batches ------------------------------------------------------------
     def run(self, student, cases, reference=(), from_reference=(), given=()):
@@ -279,13 +348,13 @@ class Sandbox:
         return result
 
     def _run_from(self, start, student, cases, reference, from_reference, given, result):
-        pid, payload_w, results_r, output_r = self._fork()
+        pid, payload_w, results_r, output_r = self.zygote.fork()
         self.runs += 1
         workdir = self.scratch / f"run{self.runs}"
         workdir.mkdir()
         payload = json.dumps({"student": student, "reference": list(reference),
                               "from_reference": list(from_reference), "given": list(given),
-                              "cases": cases[start:], "workdir": str(workdir),
+                              "cases": cases[start:], "workdir": str(workdir), "jax_cache": str(self.jax_cache),
                               # Address space, a backstop: JAX reserves far more than it touches.
                               "memory_mb": 4 * self.memory_mb}).encode()
         writer = threading.Thread(target=_write_all, args=(payload_w, payload), daemon=True)
@@ -324,19 +393,8 @@ class Sandbox:
             shutil.rmtree(workdir, ignore_errors=True)
         return index, problems, drain.text()
 
-    def close(self):
-        """Stop the zygote and forget it."""
-        if self.zygote is not None:
-            self.zygote.kill()
-            self.zygote.wait()
-            self.zygote = None
-        if self.control is not None:
-            self.control.close()
-            self.control = None
-
     def cleanup(self):
-        """Stop everything and remove the scratch folder."""
-        self.close()
+        """Remove the scratch folder (the shared zygote lives on)."""
         shutil.rmtree(self.scratch, ignore_errors=True)
 
     def __enter__(self):

@@ -143,7 +143,10 @@ def run_tests(notebook, path, tests, sandbox, reference=None, figures=()):
     for test in tests:
         groups[test.function if test.isolated else None].append(test)
     scored, load_notes, raw = {}, None, {}
-    for function, group in groups.items():
+    # The whole chain first, then callees before callers: the reference of a function is loaded
+    # (and compiled into the submission's cache) only after that function's own tests.
+    for function in sorted(groups, key=lambda f: -1 if f is None else len(reference.dependencies(f))):
+        group = groups[function]
         deps = sorted(reference.dependencies(function)) if function else []
         batch = sandbox.run(student, [_case(t) for t in group], reference=reference.chunks(deps),
                             from_reference=deps,

@@ -13,7 +13,7 @@ from autograder.grade.hidden import hidden_tests
 from autograder.grade.runner import grade_notebook
 from autograder.notebooks.source import node_source
 from autograder.testing.run import test_name as full_name
-from autograder.sandbox.session import Sandbox
+from autograder.sandbox.session import BatchResult, CallResult, Sandbox
 from autograder.assign.mutants import MUTANTS, rounds
 
 ALTERNATIVES = Path(__file__).parent / "alternatives"
@@ -104,3 +104,28 @@ def test_a_different_correct_implementation_gets_full_marks(stem, sandbox, tmp_p
     result = grade(notebook, fill_stubs(notebook, sources), sandbox, tmp_path)
     failed = [t.name + ": " + t.output for t in result.tests if not t.passed]
     assert not failed
+
+
+class RecordingSandbox:
+    """Stands in for the sandbox: records what each batch calls and which references it loads."""
+
+    def __init__(self):
+        self.batches = []
+
+    def run(self, student, cases, reference=(), from_reference=(), given=()):
+        called = {call["function"] for c in cases for call in c["calls"]}
+        self.batches.append((called, set(from_reference)))
+        return BatchResult(cases=[[CallResult("missing")] * len(c["calls"]) for c in cases])
+
+
+@pytest.mark.parametrize("notebook", NOTEBOOKS, ids=[nb.stem for nb in NOTEBOOKS])
+def test_no_reference_is_loaded_before_the_tests_of_its_function(notebook, tmp_path):
+    """The submission's compilation cache then never holds a reference program a test could use."""
+    nb = solve_notebook(notebook)
+    recorder = RecordingSandbox()
+    grade(notebook, nb, recorder, tmp_path)
+    loaded = set()
+    for called, references in recorder.batches:
+        assert not called & loaded, f"{sorted(called & loaded)} tested after their reference was loaded"
+        loaded |= references
+    assert len(recorder.batches) == len({t.function if t.isolated else None for t in hidden_tests(notebook.stem)})

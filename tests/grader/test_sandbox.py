@@ -98,3 +98,29 @@ def test_results_can_feed_later_calls_of_the_same_case(sandbox):
              {"function": "double", "args": [{"result_of": 0, "item": []}]}]
     batch = sandbox.run(STUDENT, [{"calls": calls}])
     assert [r.value for r in batch.cases[0]] == [3.0, 6.0]
+
+
+CACHE_PROBE = [chunk("def cache_files():\n    import os, jax\n    folder = jax.config.jax_compilation_cache_dir\n"
+                     "    return sorted(os.listdir(folder))\n", ["cache_files"]),
+               chunk("def compile_something(x):\n    import jax\n    return float(jax.jit(lambda y: y * 3.5 + 1)(x))\n",
+                     ["compile_something"])]
+
+
+def test_compiled_programs_are_kept_for_the_next_batch_of_the_same_submission_only(tmp_path):
+    seed = tmp_path / "seed"
+    seed.mkdir()
+    (seed / "jit_seeded-cache").write_bytes(b"")
+    with Sandbox(seed_cache=seed) as first, Sandbox() as second:
+        assert first.zygote is second.zygote  # one zygote serves every submission
+        before = first.run(CACHE_PROBE, [case("cache_files")]).cases[0][0].value
+        assert before == ["jit_seeded-cache"]
+        assert first.run(CACHE_PROBE, [case("compile_something", 2.0)]).cases[0][0].value == 8.0
+        after = first.run(CACHE_PROBE, [case("cache_files")]).cases[0][0].value
+        assert any(name.startswith("jit__lambda") for name in after)
+        assert second.run(CACHE_PROBE, [case("cache_files")]).cases[0][0].value == []
+
+
+def test_a_dead_zygote_is_replaced(sandbox):
+    sandbox.zygote.process.kill()
+    sandbox.zygote.process.wait()
+    assert sandbox.run(STUDENT, [case("double", 1.0)]).cases[0][0].value == 2.0
