@@ -13,7 +13,6 @@ from ..catalog import NOTEBOOKS
 from ..sandbox.session import shared_zygote
 from .expected import ensure_expected
 from .version import grader_version
-from .feedback import class_page, student_page
 from .report import grades_csv, results_json, write_atomic, write_results
 
 
@@ -59,7 +58,8 @@ def grade_one(folder, out_dir):
     fingerprint, so the next run tries again) rather than stopping the batch.
     """
     shared_zygote()  # it loads the numerical libraries while the grader imports its own
-    from .runner import grade_submission  # imported in the worker process only
+    from .feedback import student_page  # matplotlib and the tests: imported only where students are graded
+    from .runner import grade_submission
     folder, out_dir = Path(folder), Path(out_dir)
     started = time.monotonic()
     try:
@@ -154,6 +154,7 @@ def grade_all(submissions, out_dir, jobs=None, regrade=False):
         rows.append((student, document))
         progress.step(student, document)
     rows.sort(key=lambda row: row[0])
+    from .feedback import class_page
     write_atomic(out_dir / "index.html", class_page(rows))
     write_atomic(out_dir / "grades.csv", grades_csv(rows))
     return rows

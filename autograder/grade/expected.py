@@ -6,11 +6,11 @@ does, so a separate process does it and leaves a JSON file behind; every
 grading process then reads plain numbers. ``python -m autograder.grade.expected
 STEM PATH`` is that process.
 
-The same process leaves the JAX programs of single primitives it compiled
-(``cos`` of a float64 scalar, a (4, 6) matrix product...) in a compilation
+The same process leaves the JAX programs of jax's own operations it compiled
+(``cos`` of a float64 scalar, ``linspace`` to 20 points...) in a compilation
 cache that seeds each submission's: students' code compiles the same ones.
 Programs that carry the reference's own code (a jitted function, a loop
-body) are not kept.
+body, odeint around the reference's dynamics) are not kept.
 """
 import json
 import os
@@ -27,7 +27,7 @@ from .version import grader_version
 from .report import write_atomic
 
 CACHE = REPO_ROOT / "build" / "expected"
-PRIMITIVES = REPO_ROOT / "build" / "jax-primitives"
+SEED = REPO_ROOT / "build" / "jax-seed"
 
 
 def cache_path(notebook):
@@ -35,27 +35,27 @@ def cache_path(notebook):
     return CACHE / f"{notebook.stem}-{grader_version()}.json"
 
 
-def primitives_path():
-    """The compiled primitives of this version of the grader (a JAX compilation cache)."""
-    return PRIMITIVES / grader_version()
+def seed_path():
+    """The compiled jax operations of this version of the grader (a JAX compilation cache)."""
+    return SEED / grader_version()
 
 
 def ensure_expected():
     """Compute the missing caches, one notebook at a time, each in a fresh process; forget
     those of other versions."""
     version = grader_version()
-    for stale in [*CACHE.glob("*.json"), *PRIMITIVES.glob("*")]:
+    for stale in [*CACHE.glob("*.json"), *SEED.glob("*")]:
         if version not in stale.name:
             shutil.rmtree(stale) if stale.is_dir() else stale.unlink()
-    primitives = primitives_path()
+    seed = seed_path()
     for notebook in NOTEBOOKS:
         path = cache_path(notebook)
         if not path.exists():
-            shutil.rmtree(primitives, ignore_errors=True)  # made again beside the values
+            shutil.rmtree(seed, ignore_errors=True)  # made again beside the values
     for notebook in NOTEBOOKS:
         path = cache_path(notebook)
         if not path.exists():
-            env = {**os.environ, **COMPILATION_ENVIRONMENT, "JAX_COMPILATION_CACHE_DIR": str(primitives)}
+            env = {**os.environ, **COMPILATION_ENVIRONMENT, "JAX_COMPILATION_CACHE_DIR": str(seed)}
             subprocess.run([sys.executable, "-m", __name__, notebook.stem, str(path)], check=True,
                            cwd=REPO_ROOT, env=env)
 
@@ -83,41 +83,73 @@ def compute(stem):
     return values
 
 
-def keep_only_primitives():
-    """Let JAX's persistent cache keep only programs of one first-order primitive.
+def keep_only_library_programs():
+    """Let JAX's persistent cache keep only programs that hold nothing of the reference's code.
 
-    Eager operations compile one program per primitive and argument types;
-    those whose parameters hold code (a jaxpr, a function) are left out, and
-    so is every jitted function.
+    Kept: programs of one first-order primitive (eager operations), and of jax's
+    own jitted functions (``jnp.cos``, ``jnp.linspace``...) when everything in them
+    was traced from jax's code: first-order primitives, no function of the
+    reference traced into them, no loop body or branch. The rest (a jitted
+    function of the reference, odeint's solver around the reference's dynamics)
+    is compiled as usual but not kept.
     """
-    from jax._src import compilation_cache, core, dispatch
+    import jax
+    from jax._src import compilation_cache, core, dispatch, pjit, source_info_util
+
+    library = os.path.dirname(jax.__file__) + os.sep
 
     def holds_code(value):
         if isinstance(value, (tuple, list)):
             return any(holds_code(v) for v in value)
         return isinstance(value, (core.Jaxpr, core.ClosedJaxpr)) or callable(value)
 
+    def traced_inside(eqn, filename, line):
+        """No frame of anyone but jax's between the equation and the jitted function."""
+        codes, _ = eqn.source_info.traceback.raw_frames()
+        for code in codes:  # innermost first
+            if code.co_filename == filename and code.co_firstlineno == line:
+                return True
+            if source_info_util.is_user_filename(code.co_filename):
+                return False
+        return False
+
+    def library_only(closed):
+        filename, _, line = (closed.jaxpr.debug_info.func_src_info or "").partition(" at ")[2].rpartition(":")
+        if not filename.startswith(library) or not line.isdigit():
+            return False
+        for eqn in closed.jaxpr.eqns:
+            if eqn.primitive is pjit.jit_p:
+                if not library_only(eqn.params["jaxpr"]):
+                    return False
+            elif holds_code(list(eqn.params.values())) or not traced_inside(eqn, filename, int(line)):
+                return False
+        return True
+
     state = threading.local()
+
+    def marking(run, plain):
+        def marked(*args, **kwargs):
+            outer = getattr(state, "plain", False)  # a primitive's program is compiled through jit
+            state.plain = outer or plain(*args, **kwargs)
+            try:
+                return run(*args, **kwargs)
+            finally:
+                state.plain = outer
+        return marked
+
     primitive_callable, put = dispatch.xla_primitive_callable, compilation_cache.put_executable_and_time
 
     def callable_marking_plain(prim, **params):
         program = primitive_callable(prim, **params)
-        if holds_code(list(params.values())):
-            return program
-
-        def run(*args):
-            state.plain = True
-            try:
-                return program(*args)
-            finally:
-                state.plain = False
-        return run
+        return program if holds_code(list(params.values())) else marking(program, lambda *a: True)
 
     def put_plain(*args, **kwargs):
         if getattr(state, "plain", False):
             put(*args, **kwargs)
 
     dispatch.xla_primitive_callable = callable_marking_plain
+    pjit._pjit_call_impl_python = marking(pjit._pjit_call_impl_python,
+                                          lambda *args, jaxpr, **params: library_only(jaxpr))
     compilation_cache.put_executable_and_time = put_plain
 
 
@@ -125,5 +157,5 @@ if __name__ == "__main__":
     stem, target = sys.argv[1], Path(sys.argv[2])
     __import__(next(nb.reference for nb in NOTEBOOKS if nb.stem == stem))
     if "jax" in sys.modules:  # before anything is compiled
-        keep_only_primitives()
+        keep_only_library_programs()
     write_atomic(target, json.dumps(compute(stem)))

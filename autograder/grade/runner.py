@@ -4,7 +4,7 @@ import importlib
 from ..catalog import NOTEBOOKS
 from ..sandbox.session import Sandbox
 from ..testing.run import run_tests
-from .expected import load_expected, primitives_path
+from .expected import load_expected, seed_path
 from .hidden import hidden_figures, hidden_tests
 from .references import dependencies, given_chunks, reference_chunks, secret_lines
 
@@ -75,5 +75,5 @@ def grade_submission(folder):
     list of autograder.testing.run.NotebookResult
         In the catalog's order.
     """
-    with Sandbox(seed_cache=primitives_path()) as sandbox:
+    with Sandbox(seed_cache=seed_path()) as sandbox:
         return [grade_notebook(nb, folder / nb.filename, sandbox) for nb in NOTEBOOKS]

@@ -1,5 +1,6 @@
 """The sandbox side: a zygote that imports the numerical libraries once, then forks
-one child per batch of cases; each child loads the student's code and runs the calls.
+a child per run of batches; the child loads the student's code afresh for each batch
+(and the reference code the batch needs, when the batch starts) and runs its calls.
 
 It runs as a script (``python -I -S inside.py``) beside ``wire.py`` only, with
 the third-party site-packages on its path and neither the grader nor the
@@ -13,6 +14,7 @@ import signal
 import socket
 import sys
 import traceback
+import warnings
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # wire and confine, beside this file
 import confine  # noqa: E402
@@ -40,17 +42,6 @@ def _preload():
             importlib.import_module(name)
         except Exception:  # a missing optional library only costs the students who use it
             pass
-
-
-def _read_all(fd):
-    chunks = []
-    while True:
-        data = os.read(fd, 1 << 16)
-        if not data:
-            break
-        chunks.append(data)
-    os.close(fd)
-    return b"".join(chunks)
 
 
 def _describe(exc):
@@ -99,7 +90,9 @@ def _resolve(arg, results, decode):
     return decode(arg)
 
 
-def _run_child(payload, results_fd):
+def _run_child(setup, stream, results_fd):
+    """Run groups of cases, read one line at a time: the grader sends the next group (and the
+    reference code it needs) only when the previous one is done."""
     from wire import decode, dumps, encode  # after the fork: the zygote imported it already
 
     out = os.fdopen(results_fd, "wb", buffering=0)
@@ -108,19 +101,50 @@ def _run_child(payload, results_fd):
         out.write(dumps(message))
 
     reference = {"__name__": "reference"}
-    _load(payload["reference"], reference, "<reference>")
-    student = {"__name__": "__main__"}
-    problems = _load(payload["student"], student, "<cell {cell}>")
-    for name in payload.get("from_reference", []):
-        if name in reference:
-            student[name] = reference[name]
-    _load(payload.get("given", []), student, "<given>")
-    # Nothing of the reference's source may stay reachable from the student's code.
-    for key in ("reference", "given", "student"):
-        payload[key] = []
-    send({"event": "loaded", "problems": problems})
+    settings = _process_settings()
+    while True:
+        line = stream.readline()
+        if not line:
+            break
+        _restore(settings)  # what one batch's calls changed there, the next batch does not inherit
+        group = json.loads(line)
+        _load(group.pop("reference"), reference, "<reference>")
+        student = {"__name__": "__main__"}  # afresh: names taken from the reference before are the student's again
+        problems = _load(setup["student"], student, "<cell {cell}>")
+        for name in group.get("from_reference", []):
+            if name in reference:
+                student[name] = reference[name]
+        _load(group.pop("given"), student, "<given>")
+        del line  # nothing of the reference's source may stay reachable from the student's code
+        send({"event": "loaded", "problems": problems})
+        _run_cases(group["cases"], student, send, decode, encode)
+    out.close()
 
-    for case in payload["cases"]:
+
+def _process_settings():
+    """numpy's error handling, the warning filters and jax's flags, as the worker starts."""
+    import numpy
+    jax = sys.modules.get("jax")
+    return numpy.geterr(), list(warnings.filters), dict(jax.config.values) if jax else {}
+
+
+def _restore(settings):
+    import numpy
+    errors, filters, flags = settings
+    numpy.seterr(**errors)
+    warnings.filters[:] = filters
+    if flags:
+        config = sys.modules["jax"].config
+        for name, value in flags.items():
+            if config.values.get(name) != value:
+                try:
+                    config.update(name, value)
+                except Exception:  # a flag that cannot change any more stays as it is
+                    pass
+
+
+def _run_cases(cases, student, send, decode, encode):
+    for case in cases:
         results = []
         for call in case["calls"]:
             function = student.get(call["function"])
@@ -143,8 +167,6 @@ def _run_child(payload, results_fd):
                       **_describe(exc)})
 
         send({"event": "case_done"})
-    out.close()
-
 
 def _child(payload_fd, results_fd, output_fd, control, site_dirs):
     """A keeper process that starts the worker, waits for it, and says how it ended."""
@@ -157,15 +179,17 @@ def _child(payload_fd, results_fd, output_fd, control, site_dirs):
     os.dup2(devnull, 0)
     os.dup2(output_fd, 1)
     os.dup2(output_fd, 2)
-    payload = json.loads(_read_all(payload_fd))
+    stream = os.fdopen(payload_fd, "rb")
+    setup = json.loads(stream.readline())
     confined = confine.enter_namespaces()
     go_r, go_w = os.pipe()
     pid = os.fork()
     if pid == 0:
         os.close(go_w)
         os.read(go_r, 1)  # wait until the keeper has reported this process's pid
-        _worker(payload, results_fd, confined, site_dirs)
+        _worker(setup, stream, results_fd, confined, site_dirs)
     os.close(go_r)
+    stream.close()
     os.write(results_fd, dumps({"event": "started", "pid": pid}))
     os.close(go_w)
     _, status = os.waitpid(pid, 0)
@@ -183,9 +207,9 @@ def _use_compilation_cache(folder):
         jax.config.update("jax_compilation_cache_dir", folder)
 
 
-def _worker(payload, results_fd, confined, site_dirs):
+def _worker(setup, stream, results_fd, confined, site_dirs):
     """The process that runs student code: confined, limited, unprivileged."""
-    workdir, cache = payload["workdir"], payload["jax_cache"]
+    workdir, cache = setup["workdir"], setup["jax_cache"]
     try:
         if confined:
             for folder in (workdir, cache):
@@ -197,11 +221,11 @@ def _worker(payload, results_fd, confined, site_dirs):
         os.chdir(workdir)
         os.environ.update(HOME=workdir, TMPDIR=workdir)
         _use_compilation_cache(cache)
-        confine.set_limits(payload["memory_mb"])
+        confine.set_limits(setup["memory_mb"])
         confine.drop_privileges()
         sys.stdout = io.TextIOWrapper(os.fdopen(1, "wb", buffering=0), write_through=True)
         sys.stderr = sys.stdout
-        _run_child(payload, results_fd)
+        _run_child(setup, stream, results_fd)
     finally:
         os._exit(0)
 

@@ -6,6 +6,7 @@ only: its child is killed and a new one takes the remaining cases.
 import atexit
 import json
 import os
+import queue
 import select
 import shutil
 import signal
@@ -29,13 +30,16 @@ MAX_LINE = 64 << 20
 #: near 650 MB for the whole process tree (bench/benchmark.py).
 MEMORY_MB = 1000
 OUTPUT_KEPT = 8 << 10
-#: How JAX compiles in the sandbox (and, to share its compiled primitives, for the reference):
+#: How JAX compiles in the sandbox (and, to share its compiled operations, for the reference):
 #: single-threaded XLA, 64-bit, every program kept in the persistent compilation cache.
 COMPILATION_ENVIRONMENT = {"JAX_PLATFORMS": "cpu", "JAX_ENABLE_X64": "1",
                            # LLVM's optimisations cost more compile time than they save on these small programs.
                            "XLA_FLAGS": "--xla_cpu_multi_thread_eigen=false --xla_backend_optimization_level=0",
                            "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS": "0",
-                           "JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES": "-1"}
+                           "JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES": "-1",
+                           # Else the cache's folder is in the compile options, so in every key, and a
+                           # program compiled for the reference would never match a student's.
+                           "JAX_PERSISTENT_CACHE_ENABLE_XLA_CACHES": "none"}
 
 
 @dataclass
@@ -97,6 +101,34 @@ class _OutputDrain(threading.Thread):
         return text + (f"\n... ({self.dropped} more bytes of output not kept)" if self.dropped else "")
 
 
+class _Writer(threading.Thread):
+    """Writes JSON lines to a child's payload pipe from a thread of its own: a child that
+    stops reading never blocks the grader."""
+
+    def __init__(self, fd):
+        super().__init__(daemon=True)
+        self.fd, self.queue = fd, queue.Queue()
+        self.start()
+
+    def send(self, message):
+        self.queue.put(json.dumps(message).encode() + b"\n")
+
+    def close(self):
+        self.queue.put(None)
+        self.join(timeout=5)
+
+    def run(self):
+        try:
+            while (data := self.queue.get()) is not None:
+                view = memoryview(data)
+                while view:
+                    view = view[os.write(self.fd, view):]
+        except OSError:
+            pass
+        finally:
+            os.close(self.fd)
+
+
 class Ended(EOFError):
     """The worker process ended before sending every result (its keeper says how)."""
 
@@ -109,9 +141,39 @@ class MemoryExceeded(Exception):
     """The worker's processes used more memory than allowed (and were stopped)."""
 
 
+#: What can go wrong while waiting for a worker's message: each costs the case it happens in.
+FAULTS = (TimeoutError, EOFError, ValueError, KeyError, MemoryExceeded)
+
+
 def process_tree(root):
     """Pids of a process and all its descendants (read from /proc)."""
-    children = {}
+    children = _listed_children if _CHILDREN_LISTED else _scanned_children()
+    found, todo = [], [root]
+    while todo:
+        pid = todo.pop()
+        found.append(pid)
+        todo.extend(children(pid))
+    return found
+
+
+_CHILDREN_LISTED = os.path.exists(f"/proc/self/task/{os.getpid()}/children")
+
+
+def _listed_children(pid):
+    """Each thread lists the children it started: a few small files, not all of /proc."""
+    try:
+        found = []
+        for tid in os.listdir(f"/proc/{pid}/task"):
+            with open(f"/proc/{pid}/task/{tid}/children") as handle:
+                found.extend(int(child) for child in handle.read().split())
+        return found
+    except (OSError, ValueError):
+        return []
+
+
+def _scanned_children():
+    """Children by parent, from the stat file of every process (kernels without children lists)."""
+    table = {}
     for entry in os.listdir("/proc"):
         if entry.isdigit():
             try:
@@ -119,13 +181,8 @@ def process_tree(root):
                     ppid = int(handle.read().rsplit(")", 1)[1].split()[1])
             except (OSError, IndexError, ValueError):
                 continue
-            children.setdefault(ppid, []).append(int(entry))
-    found, todo = [], [root]
-    while todo:
-        pid = todo.pop()
-        found.append(pid)
-        todo.extend(children.get(pid, []))
-    return found
+            table.setdefault(ppid, []).append(int(entry))
+    return lambda pid: table.get(pid, [])
 
 
 def _resident_mb(root):
@@ -283,7 +340,7 @@ class Sandbox:
     Each child is confined to a work folder of its own; the children of one
     sandbox share a JAX compilation cache, so a program compiled for one
     batch is not compiled again for the next (the cache starts empty, or with
-    the plain primitives compiled for the reference: nothing of one
+    jax's own operations compiled for the reference: nothing of one
     submission reaches another).
 
     Parameters
@@ -334,64 +391,96 @@ class Sandbox:
         -------
         BatchResult
         """
-        result = BatchResult()
-        outputs = []
-        start = 0
-        while start < len(cases):
-            done, problems, output = self._run_from(start, student, cases, reference,
-                                                    from_reference, given, result)
-            if start == 0:
-                result.load_problems = problems
-            outputs.append(output)
-            start = done
-        result.output = "".join(outputs)
-        return result
+        return self.run_batches(student, [{"cases": cases, "reference": reference,
+                                           "from_reference": from_reference, "given": given}])[0]
 
-    def _run_from(self, start, student, cases, reference, from_reference, given, result):
+    def run_batches(self, student, batches):
+        """Run batches against the same student code, one after the other, in as few workers as
+        faults allow.
+
+        Each batch gets a fresh namespace of the student's code. A worker's reference
+        namespace keeps what its earlier batches loaded, and the reference code of a
+        batch is sent to it only when that batch starts: a batch can never see the
+        reference code of the batches after it.
+
+        Parameters
+        ----------
+        student : list of dict
+            The student's chunks.
+        batches : list of dict
+            Each the keyword arguments of :meth:`run`: ``cases``, ``reference``,
+            ``from_reference`` and ``given``.
+
+        Returns
+        -------
+        list of BatchResult
+            One per batch; a batch's ``output`` is what the workers that ran it printed.
+        """
+        results = [BatchResult() for _ in batches]
+        position = (0, 0)
+        while position[0] < len(batches):
+            position = self._run_from(position, student, batches, results)
+        return results
+
+    def _run_from(self, position, student, batches, results):
+        """Run from case ``position = (batch, case)`` in a new worker; returns where to go on."""
         pid, payload_w, results_r, output_r = self.zygote.fork()
         self.runs += 1
         workdir = self.scratch / f"run{self.runs}"
         workdir.mkdir()
-        payload = json.dumps({"student": student, "reference": list(reference),
-                              "from_reference": list(from_reference), "given": list(given),
-                              "cases": cases[start:], "workdir": str(workdir), "jax_cache": str(self.jax_cache),
-                              # Address space, a backstop: JAX reserves far more than it touches.
-                              "memory_mb": 4 * self.memory_mb}).encode()
-        writer = threading.Thread(target=_write_all, args=(payload_w, payload), daemon=True)
-        writer.start()
+        writer = _Writer(payload_w)
+        writer.send({"student": student, "workdir": str(workdir), "jax_cache": str(self.jax_cache),
+                     # Address space, a backstop: JAX reserves far more than it touches.
+                     "memory_mb": 4 * self.memory_mb})
         drain = _OutputDrain(output_r)
         drain.start()
         lines = _Lines(results_r, self.memory_mb)
-        problems, index, calls, worker = [], start, [], None
+        batch, start = position
+        served, sent, worker = [], set(), None
         try:
-            try:
-                worker = lines.worker = lines.next(10).get("pid")
-                problems = lines.next(self.load_timeout).get("problems", [])
-            except (TimeoutError, EOFError, ValueError, KeyError, MemoryExceeded) as exc:
-                # Loading is shared by every case: when it fails, they all fail.
-                failed = _failure(exc, self.load_timeout, "loading your definitions", self.memory_mb)
-                result.cases.extend(_finish_case([], case, failed) for case in cases[start:])
-                return len(cases), problems, drain.text()
-            for index in range(start, len(cases)):
-                calls = []
-                for _ in cases[index]["calls"]:
-                    calls.append(_call_result(lines.next(cases[index].get("timeout", 30))))
-                if lines.next(5).get("event") != "case_done":
-                    raise ValueError("out of step")
-                result.cases.append(calls)
-            index = len(cases)
-        except (TimeoutError, EOFError, ValueError, KeyError, MemoryExceeded) as exc:
-            failed = _failure(exc, cases[index].get("timeout", 30), "this call", self.memory_mb)
-            result.cases.append(_finish_case(calls, cases[index], failed))
-            index += 1
+            for batch in range(batch, len(batches)):
+                cases, result = batches[batch]["cases"], results[batch]
+                served.append(result)
+                new = [c for c in batches[batch].get("reference", ()) if _key(c) not in sent]
+                sent.update(_key(c) for c in new)
+                writer.send({"reference": new, "from_reference": list(batches[batch].get("from_reference", ())),
+                             "given": list(batches[batch].get("given", ())), "cases": cases[start:]})
+                try:
+                    if worker is None:
+                        worker = lines.worker = lines.next(10).get("pid")
+                    problems = lines.next(self.load_timeout).get("problems", [])
+                except FAULTS as exc:
+                    # Loading is shared by every case of a batch: when it fails, they all fail.
+                    failed = _failure(exc, self.load_timeout, "loading your definitions", self.memory_mb)
+                    result.cases.extend(_finish_case([], case, failed) for case in cases[start:])
+                    return batch + 1, 0
+                if start == 0:
+                    result.load_problems = problems
+                index, calls = start, []
+                try:
+                    for index in range(start, len(cases)):
+                        calls = []
+                        for _ in cases[index]["calls"]:
+                            calls.append(_call_result(lines.next(cases[index].get("timeout", 30))))
+                        if lines.next(5).get("event") != "case_done":
+                            raise ValueError("out of step")
+                        result.cases.append(calls)
+                except FAULTS as exc:
+                    failed = _failure(exc, cases[index].get("timeout", 30), "this call", self.memory_mb)
+                    result.cases.append(_finish_case(calls, cases[index], failed))
+                    return (batch, index + 1) if index + 1 < len(cases) else (batch + 1, 0)
+                start = 0
+            return len(batches), 0
         finally:
             _kill(worker)  # the worker first: its PID namespace, and all it started, end with it
             _kill_group(pid)
+            writer.close()
             os.close(results_r)
-            writer.join(timeout=5)
             drain.join(timeout=5)
             shutil.rmtree(workdir, ignore_errors=True)
-        return index, problems, drain.text()
+            output = drain.text()
+            for result in served:
+                result.output += output
 
     def cleanup(self):
         """Remove the scratch folder (the shared zygote lives on)."""
@@ -404,15 +493,8 @@ class Sandbox:
         self.cleanup()
 
 
-def _write_all(fd, data):
-    try:
-        view = memoryview(data)
-        while view:
-            view = view[os.write(fd, view):]
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
+def _key(chunk):
+    return chunk["cell"], chunk["line"], chunk["source"]
 
 
 def _kill(pid):

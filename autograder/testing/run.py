@@ -142,24 +142,27 @@ def run_tests(notebook, path, tests, sandbox, reference=None, figures=()):
     groups = defaultdict(list)  # one sandbox batch per tested function, one for the whole chain
     for test in tests:
         groups[test.function if test.isolated else None].append(test)
-    scored, load_notes, raw = {}, None, {}
-    # The whole chain first, then callees before callers: the reference of a function is loaded
-    # (and compiled into the submission's cache) only after that function's own tests.
-    for function in sorted(groups, key=lambda f: -1 if f is None else len(reference.dependencies(f))):
-        group = groups[function]
+    # The whole chain first, then callees before callers: the reference of a function reaches
+    # the worker (and the submission's compilation cache) only after that function's own tests.
+    order = sorted(groups, key=lambda f: -1 if f is None else len(reference.dependencies(f)))
+    batches = []
+    for function in order:
         deps = sorted(reference.dependencies(function)) if function else []
-        batch = sandbox.run(student, [_case(t) for t in group], reference=reference.chunks(deps),
-                            from_reference=deps,
-                            given=reference.given([d for t in group for d in t.drivers]))
-        if load_notes is None:  # every batch loads the same code: report its problems once
-            load_notes = _load_notes(batch.load_problems)
-        for test, results in zip(group, batch.cases):
+        batches.append({"cases": [_case(t) for t in groups[function]], "reference": reference.chunks(deps),
+                        "from_reference": deps,
+                        "given": reference.given([d for t in groups[function] for d in t.drivers])})
+    scored, raw = {}, {}
+    ran = sandbox.run_batches(student, batches)
+    for function, batch in zip(order, ran):
+        for test, results in zip(groups[function], batch.cases):
             raw[test.key] = results
             result = _score(notebook, test, Outcome(test, results, reference.module, reference.expected(test)))
             result.output = reference.scrub(result.output)
             scored[id(test)] = result
+    # every batch loads the same code: report its problems once
+    load_notes = _load_notes(ran[0].load_problems) if ran else []
     by_name = {t.key: t for t in tests}
     pictures = draw_all(figures, by_name, raw, reference) if figures else []
     return NotebookResult(notebook.stem, [scored[id(t)] for t in tests],
-                          [reference.scrub(n) for n in extraction.problems + (load_notes or [])],
+                          [reference.scrub(n) for n in extraction.problems + load_notes],
                           figures=pictures)

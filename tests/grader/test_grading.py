@@ -112,10 +112,13 @@ class RecordingSandbox:
     def __init__(self):
         self.batches = []
 
-    def run(self, student, cases, reference=(), from_reference=(), given=()):
-        called = {call["function"] for c in cases for call in c["calls"]}
-        self.batches.append((called, set(from_reference)))
-        return BatchResult(cases=[[CallResult("missing")] * len(c["calls"]) for c in cases])
+    def run_batches(self, student, batches):
+        results = []
+        for batch in batches:
+            self.batches.append(({call["function"] for c in batch["cases"] for call in c["calls"]},
+                                 set(batch["from_reference"])))
+            results.append(BatchResult(cases=[[CallResult("missing")] * len(c["calls"]) for c in batch["cases"]]))
+        return results
 
 
 @pytest.mark.parametrize("notebook", NOTEBOOKS, ids=[nb.stem for nb in NOTEBOOKS])

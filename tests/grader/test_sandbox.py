@@ -124,3 +124,54 @@ def test_a_dead_zygote_is_replaced(sandbox):
     sandbox.zygote.process.kill()
     sandbox.zygote.process.wait()
     assert sandbox.run(STUDENT, [case("double", 1.0)]).cases[0][0].value == 2.0
+
+
+def test_batches_share_a_worker_each_with_a_fresh_student_namespace(sandbox):
+    student = STUDENT + [
+        chunk("def count():\n    import builtins\n    builtins.calls = getattr(builtins, 'calls', 0) + 1\n"
+              "    return builtins.calls\n", ["count"]),
+        chunk("def uses_triple(x):\n    return triple(x) + 1\n", ["uses_triple"]),
+        chunk("def sees_triple():\n    return 'triple' in globals()\n", ["sees_triple"])]
+    reference = [chunk("def triple(x):\n    return 3 * x\n", ["triple"])]
+
+    def batch(*cases, **names):
+        return {"cases": list(cases), "reference": reference if names else [],
+                "from_reference": ["triple"] if names else [], "given": []}
+
+    first, second, third = sandbox.run_batches(student, [
+        batch(case("count"), case("sees_triple"), case("die"), case("count")),
+        batch(case("uses_triple", 2), case("sees_triple"), case("count"), triple=True),
+        batch(case("count"), case("sees_triple"))])
+    # One worker until the crash; the next one serves the rest of the first batch and the later ones.
+    assert [c[0].value for c in first.cases] == [1, False, None, 1] and first.cases[2][0].status == "crashed"
+    assert [c[0].value for c in second.cases] == [7, True, 2]
+    assert [c[0].value for c in third.cases] == [3, False]
+
+
+def test_the_process_tree_is_the_same_from_children_lists_and_from_a_scan_of_proc(monkeypatch):
+    import subprocess
+    import time
+
+    from autograder.sandbox import session
+    shell = subprocess.Popen(["bash", "-c", "sleep 30 & bash -c 'sleep 30 & wait' & wait"])
+    try:
+        time.sleep(0.5)
+        listed = sorted(session.process_tree(shell.pid))
+        monkeypatch.setattr(session, "_CHILDREN_LISTED", False)
+        assert sorted(session.process_tree(shell.pid)) == listed and len(listed) == 4
+    finally:
+        for pid in reversed(listed):
+            subprocess.run(["kill", str(pid)])
+        shell.wait()
+
+
+def test_a_batch_does_not_inherit_the_settings_an_earlier_batch_changed(sandbox):
+    student = [chunk("def spoil():\n    import jax, numpy\n    jax.config.update('jax_enable_x64', False)\n"
+                     "    numpy.seterr(all='raise')\n    return 0\n", ["spoil"]),
+               chunk("def settings():\n    import jax, numpy\n"
+                     "    return [bool(jax.config.jax_enable_x64), numpy.geterr()['divide']]\n", ["settings"])]
+    plain = {"reference": [], "from_reference": [], "given": []}
+    first, second = sandbox.run_batches(student, [{"cases": [case("spoil"), case("settings")], **plain},
+                                                  {"cases": [case("settings")], **plain}])
+    assert first.cases[1][0].value == [False, "raise"]  # within a batch, as in one process
+    assert second.cases[0][0].value == [True, "warn"]

@@ -20,7 +20,7 @@ OPTIMAL = 1e-3       # relative excess cost allowed over the reference optimum
 def _straight_line_guess(N):
     """A warm start that is not the answer: states on the straight line, a constant heading."""
     s = np.linspace(0.0, 1.0, N + 1)
-    return np.concatenate([ref.M * s, ref.l * s, np.full(N, 0.4)])
+    return np.concatenate([ref.M * s, ref.l * s, np.full(N, 0.7)])
 
 
 def _grade_trajectory(x, y, u, setting, optimum):
@@ -97,14 +97,14 @@ TESTS = (
                  SETTINGS, _collocation),
     _solver_test("zermelo_direct_collocation", "warm_start",
                  "Direct collocation from a given initial guess z0 reaches a feasible optimum.", 3,
-                 SETTINGS[:2], _collocation, warm=lambda s: {"z0": _straight_line_guess(s[1])}),
+                 SETTINGS[1:2], _collocation, warm=lambda s: {"z0": _straight_line_guess(s[1])}),
     _solver_test("zermelo_direct_shooting", "solve",
                  "Direct shooting for (t_f, N, u_max) = (10, 20, 1), (10, 20, 0.75) and (10, 16, 1): "
                  "the Euler rollout of your controls is feasible and optimal.", 6,
                  SETTINGS, _shooting),
     _solver_test("zermelo_direct_shooting", "warm_start",
                  "Direct shooting from a given initial guess u0 reaches a feasible optimum.", 3,
-                 SETTINGS[:2], _shooting, warm=lambda s: {"u0": np.full(s[1], 0.5)}),
+                 SETTINGS[1:2], _shooting, warm=lambda s: {"u0": np.full(s[1], 0.5)}),
 )
 
 
