@@ -47,17 +47,14 @@ def ensure_expected():
     for stale in [*CACHE.glob("*.json"), *SEED.glob("*")]:
         if version not in stale.name:
             shutil.rmtree(stale) if stale.is_dir() else stale.unlink()
+    missing = [nb for nb in NOTEBOOKS if not cache_path(nb).exists()]
     seed = seed_path()
-    for notebook in NOTEBOOKS:
-        path = cache_path(notebook)
-        if not path.exists():
-            shutil.rmtree(seed, ignore_errors=True)  # made again beside the values
-    for notebook in NOTEBOOKS:
-        path = cache_path(notebook)
-        if not path.exists():
-            env = {**os.environ, **COMPILATION_ENVIRONMENT, "JAX_COMPILATION_CACHE_DIR": str(seed)}
-            subprocess.run([sys.executable, "-m", __name__, notebook.stem, str(path)], check=True,
-                           cwd=REPO_ROOT, env=env)
+    if missing:
+        shutil.rmtree(seed, ignore_errors=True)  # made again beside the values
+    env = {**os.environ, **COMPILATION_ENVIRONMENT, "JAX_COMPILATION_CACHE_DIR": str(seed)}
+    for notebook in missing:
+        subprocess.run([sys.executable, "-m", __name__, notebook.stem, str(cache_path(notebook))],
+                       check=True, cwd=REPO_ROOT, env=env)
 
 
 def load_expected(notebook):

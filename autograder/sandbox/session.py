@@ -350,16 +350,14 @@ class Sandbox:
         Seconds a child may take to load the student's definitions.
     memory_mb : float
         Resident memory a child and its processes may use.
-    zygote : Zygote, optional
-        Default: :func:`shared_zygote`.
     seed_cache : pathlib.Path, optional
         A folder of compiled programs copied into the cache first.
     """
 
-    def __init__(self, load_timeout=60.0, memory_mb=MEMORY_MB, zygote=None, seed_cache=None):
+    def __init__(self, load_timeout=60.0, memory_mb=MEMORY_MB, seed_cache=None):
         self.load_timeout = load_timeout
         self.memory_mb = memory_mb
-        self.zygote = zygote or shared_zygote()
+        self.zygote = shared_zygote()
         self.scratch = Path(tempfile.mkdtemp(prefix="ch02-grading-"))
         self.jax_cache = self.scratch / "jax-cache"
         if seed_cache is not None and Path(seed_cache).is_dir():
@@ -440,12 +438,13 @@ class Sandbox:
         served, sent, worker = [], set(), None
         try:
             for batch in range(batch, len(batches)):
-                cases, result = batches[batch]["cases"], results[batch]
+                spec, result = batches[batch], results[batch]
+                cases = spec["cases"]
                 served.append(result)
-                new = [c for c in batches[batch].get("reference", ()) if _key(c) not in sent]
+                new = [c for c in spec["reference"] if _key(c) not in sent]
                 sent.update(_key(c) for c in new)
-                writer.send({"reference": new, "from_reference": list(batches[batch].get("from_reference", ())),
-                             "given": list(batches[batch].get("given", ())), "cases": cases[start:]})
+                writer.send({"reference": new, "from_reference": list(spec["from_reference"]),
+                             "given": list(spec["given"]), "cases": cases[start:]})
                 try:
                     if worker is None:
                         worker = lines.worker = lines.next(10).get("pid")

@@ -144,13 +144,11 @@ def run_tests(notebook, path, tests, sandbox, reference=None, figures=()):
         groups[test.function if test.isolated else None].append(test)
     # The whole chain first, then callees before callers: the reference of a function reaches
     # the worker (and the submission's compilation cache) only after that function's own tests.
-    order = sorted(groups, key=lambda f: -1 if f is None else len(reference.dependencies(f)))
-    batches = []
-    for function in order:
-        deps = sorted(reference.dependencies(function)) if function else []
-        batches.append({"cases": [_case(t) for t in groups[function]], "reference": reference.chunks(deps),
-                        "from_reference": deps,
-                        "given": reference.given([d for t in groups[function] for d in t.drivers])})
+    deps = {f: sorted(reference.dependencies(f)) if f else [] for f in groups}
+    order = sorted(groups, key=lambda f: -1 if f is None else len(deps[f]))
+    batches = [{"cases": [_case(t) for t in groups[f]], "reference": reference.chunks(deps[f]),
+                "from_reference": deps[f], "given": reference.given([d for t in groups[f] for d in t.drivers])}
+               for f in order]
     scored, raw = {}, {}
     ran = sandbox.run_batches(student, batches)
     for function, batch in zip(order, ran):
