@@ -278,7 +278,8 @@ def shooting_residual(p0, T, x0, xT):
     Independent of the JAX code: DOP853 at rtol = atol = 1e-12 on the numpy
     form of the necessary conditions, to check a (p(0), T) found with any
     integrator. At the solution found with odeint's default tolerances its norm
-    is about 4e-6, not zero: that is odeint's own error.
+    is about 4e-6, not zero: that is odeint's own error. The grader checks
+    students' shooting results with it: it needs neither JAX nor their code.
 
     Parameters
     ----------
@@ -357,28 +358,3 @@ def solve_with_bvp(x0, xT, p0, T, N=20, tol=1e-9):
     us = np.stack([-(z[3] * np.cos(z[2]) + z[4] * np.sin(z[2])) / 2, -z[5] / 2], axis=1)
     return np.linspace(0.0, T_star, N), z[:3].T, us, z[3:].T
 
-
-def shooting_residual(p0, T, x0, xT):
-    """Boundary residual of single shooting computed with scipy, without JAX.
-
-    The grader checks students' shooting results with it: it needs neither
-    JAX's memory nor the student's code.
-
-    Parameters
-    ----------
-    p0 : array_like, shape (3,)
-        Initial costate.
-    T : float
-        Final time.
-    x0, xT : array_like, shape (3,)
-        Initial and target final states.
-
-    Returns
-    -------
-    numpy.ndarray, shape (4,)
-        ``x(T) - xT`` and ``H(T)`` along the integrated necessary conditions.
-    """
-    z = solve_ivp(lambda t, z: _noc_rhs(z), (0.0, float(T)), np.r_[np.asarray(x0, float), np.asarray(p0, float)],
-                  rtol=1e-11, atol=1e-11).y[:, -1]
-    v, omega = -(z[3] * np.cos(z[2]) + z[4] * np.sin(z[2])) / 2, -z[5] / 2
-    return np.r_[z[:3] - np.asarray(xT, float), alpha - v**2 - omega**2]

@@ -33,8 +33,10 @@ OUTPUT_KEPT = 8 << 10
 #: How JAX compiles in the sandbox (and, to share its compiled operations, for the reference):
 #: single-threaded XLA, 64-bit, every program kept in the persistent compilation cache.
 COMPILATION_ENVIRONMENT = {"JAX_PLATFORMS": "cpu", "JAX_ENABLE_X64": "1",
-                           # LLVM's optimisations cost more compile time than they save on these small programs.
-                           "XLA_FLAGS": "--xla_cpu_multi_thread_eigen=false --xla_backend_optimization_level=0",
+                           # LLVM's optimisations, and the MLIR fusion emitters (compiled fusion by fusion on a
+                           # thread pool), cost more compile time than they save on these small programs.
+                           "XLA_FLAGS": "--xla_cpu_multi_thread_eigen=false --xla_backend_optimization_level=0"
+                                        " --xla_cpu_use_fusion_emitters=false",
                            "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS": "0",
                            "JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES": "-1",
                            # Else the cache's folder is in the compile options, so in every key, and a
