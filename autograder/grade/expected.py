@@ -41,20 +41,29 @@ def seed_path():
 
 
 def ensure_expected():
-    """Compute the missing caches, one notebook at a time, each in a fresh process; forget
-    those of other versions."""
+    """Compute the values and the seed of this version of the grader when any is missing;
+    forget those of other versions.
+
+    Every notebook's process adds to the seed, so both are made again whole,
+    each notebook in a fresh process, and the seed takes its place only once
+    complete: a run stopped halfway, or one lost file, never leaves a partial seed.
+    """
     version = grader_version()
     for stale in [*CACHE.glob("*.json"), *SEED.glob("*")]:
         if version not in stale.name:
             shutil.rmtree(stale) if stale.is_dir() else stale.unlink()
-    missing = [nb for nb in NOTEBOOKS if not cache_path(nb).exists()]
     seed = seed_path()
-    if missing:
-        shutil.rmtree(seed, ignore_errors=True)  # made again beside the values
-    env = {**os.environ, **COMPILATION_ENVIRONMENT, "JAX_COMPILATION_CACHE_DIR": str(seed)}
-    for notebook in missing:
+    if seed.is_dir() and all(cache_path(nb).exists() for nb in NOTEBOOKS):
+        return
+    building = seed.with_name(seed.name + "-partial")
+    shutil.rmtree(building, ignore_errors=True)
+    building.mkdir(parents=True)
+    env = {**os.environ, **COMPILATION_ENVIRONMENT, "JAX_COMPILATION_CACHE_DIR": str(building)}
+    for notebook in NOTEBOOKS:
         subprocess.run([sys.executable, "-m", __name__, notebook.stem, str(cache_path(notebook))],
                        check=True, cwd=REPO_ROOT, env=env)
+    shutil.rmtree(seed, ignore_errors=True)
+    building.rename(seed)
 
 
 def load_expected(notebook):

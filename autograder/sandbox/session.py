@@ -27,7 +27,7 @@ HERE = Path(__file__).resolve().parent
 MAX_LINE = 64 << 20
 #: Resident memory (shared pages included) a worker and its children may use. Correct JAX
 #: shooting code needs 500-700 MB while it compiles; grading the reference submission peaks
-#: near 710 MB for the whole process tree (bench/benchmark.py).
+#: near 570 MB for the whole process tree (bench/benchmark.py).
 MEMORY_MB = 1000
 OUTPUT_KEPT = 8 << 10
 #: How JAX compiles in the sandbox (and, to share its compiled operations, for the reference):

@@ -5,7 +5,7 @@ import subprocess
 import sys
 
 from autograder.catalog import NOTEBOOKS, REPO_ROOT
-from autograder.grade.expected import ensure_expected, seed_path
+from autograder.grade.expected import cache_path, ensure_expected, seed_path
 from autograder.sandbox.session import COMPILATION_ENVIRONMENT, Sandbox
 
 PROBE = """
@@ -60,3 +60,14 @@ def test_the_seed_of_this_grader_version_holds_jax_operations_only():
     assert len(programs) > 20  # the reference's eager operations: students' code compiles the same
     reference_names = {name for nb in NOTEBOOKS for name in vars(importlib.import_module(nb.reference))}
     assert not [p for p in programs if p[4:].strip("_") in reference_names or "odeint" in p or "while" in p]
+
+
+def test_losing_the_values_of_a_notebook_without_jax_leaves_the_seed_whole():
+    """Only the unicycle's process compiles with JAX: the seed must not shrink to what the others add."""
+    ensure_expected()
+    whole = _programs(seed_path())
+    zermelo = next(nb for nb in NOTEBOOKS if nb.stem == "zermelos_problem")
+    cache_path(zermelo).unlink()
+    ensure_expected()
+    assert cache_path(zermelo).exists()
+    assert _programs(seed_path()) == whole
