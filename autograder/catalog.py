@@ -11,6 +11,28 @@ CH02 = REPO_ROOT / "ch02"
 
 
 @dataclass(frozen=True)
+class Question:
+    """A hand-written question, answered in a markdown cell and marked by people.
+
+    The starter notebook tags the cell that asks it and the cell for the answer
+    in their metadata: ``{"ch02": {"question": ID}}`` and ``{"ch02": {"answer": ID}}``
+    with ``ID = "<notebook stem>/<key>"``.
+
+    Parameters
+    ----------
+    key : str
+        Unique within its notebook.
+    title : str
+    points : float
+        Suggested points for the manual grading (the autograder's 100 are for code).
+    """
+
+    key: str
+    title: str
+    points: float
+
+
+@dataclass(frozen=True)
 class Notebook:
     """One student-facing notebook.
 
@@ -25,12 +47,15 @@ class Notebook:
     given : tuple of str
         Functions the notebook hands to the student complete; they must equal
         the reference's copy, but are not graded as the student's own work.
+    written : tuple of Question
+        The questions answered on paper, in markdown cells.
     """
 
     path: str
     reference: str
     graded: tuple = ()
     given: tuple = ()
+    written: tuple = ()
 
     @property
     def stem(self):
@@ -44,6 +69,10 @@ class Notebook:
     def source(self):
         return REPO_ROOT / self.path
 
+    def question_id(self, question):
+        """``<stem>/<key>``: how the notebook's cells and the model answers name a question."""
+        return f"{self.stem}/{question.key}"
+
 
 NOTEBOOKS = (
     Notebook(
@@ -52,12 +81,18 @@ NOTEBOOKS = (
         graded=("unicycle_dynamics", "hamiltonian", "optimal_control", "noc_ode",
                 "noc_trajectories", "boundary_residual", "newton_step"),
         given=("single_shooting",),
+        written=(Question("part1", "Part 1 (a)-(d): the necessary optimality conditions", 10),),
     ),
     Notebook(
         path="ch02/exercises/analytic_problems.ipynb",
         reference="solutions.analytic_problems",
         graded=("extremal_curve", "min_effort_state", "min_effort_control",
                 "zermelo_min_time"),
+        written=(Question("problem1", "Problem 1: the Euler-Lagrange equation and its solution", 4),
+                 Question("problem2", "Problem 2: Pontryagin's conditions and the minimum effort", 4),
+                 Question("problem3_1", "Problem 3.1: the linear tangent law (proof)", 6),
+                 Question("problem3_2", "Problem 3.2: the minimum transfer time in a uniform current", 4),
+                 Question("problem4", "Problem 4: the singular arc of Dubins' car (proof)", 8)),
     ),
     Notebook(
         path="ch02/zermelos_problem.ipynb",
@@ -76,6 +111,7 @@ NOTEBOOKS = (
         graded=("get_flat_output_derivatives", "plan_flat_trajectory",
                 "flat_outputs_to_states_controls"),
         given=("quadrotor_dynamics",),
+        written=(Question("questions", "Questions 1-4: why (x, y) are flat outputs", 8),),
     ),
 )
 
@@ -86,6 +122,24 @@ WORKED_EXAMPLES = (
 
 BY_FILENAME = {nb.filename: nb for nb in NOTEBOOKS}
 BY_STEM = {nb.stem: nb for nb in NOTEBOOKS}
+
+def cell_tag(cell, role):
+    """The question id a notebook cell is tagged with, as ``role`` (``"question"`` or ``"answer"``).
+
+    Parameters
+    ----------
+    cell : dict
+        A notebook cell (its ``metadata`` is read; a student may have mangled it).
+    role : str
+
+    Returns
+    -------
+    str or None
+    """
+    meta = cell.get("metadata", {}).get("ch02")
+    tag = meta.get(role) if isinstance(meta, dict) else None
+    return tag if isinstance(tag, str) else None
+
 
 #: Markers that delimit the student's region inside every stub.
 CODE_BEGINS = "# ---- YOUR CODE BEGINS ----"

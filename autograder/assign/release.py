@@ -19,49 +19,123 @@ STUDENT_README = """\
 
 ## Set up (once)
 
-    python3.11 -m venv .venv
-    .venv/bin/pip install -r requirements.txt
+You need Python {python} and the packages in `requirements.txt`:
+
+    python3 -m venv .venv
+    .venv/bin/pip install -r requirements.txt      # Windows: .venv\\Scripts\\pip install -r requirements.txt
 
 Open the notebooks in `ch02/` with Jupyter (`.venv/bin/pip install jupyterlab`, then
-`.venv/bin/jupyter lab`) or VS Code, using the `.venv` interpreter.
+`.venv/bin/jupyter lab`) or VS Code, using the `.venv` interpreter. `make install` does the
+first two steps (`make install PYTHON=python3.12` to choose the interpreter).
 
-## The exercises
+Only these packages exist where your work is graded: {packages}. Anything else (sympy,
+pandas, ...) is not installed there: a notebook that imports it loses the functions that need it.
+
+## The exercises and their points
 
 {table}
 
 Write your code between the `# ---- YOUR CODE BEGINS ----` and `# ---- YOUR CODE ENDS ----`
-markers of each stub; keep the function names and signatures. `ch02/tpbvp.ipynb` is a worked
-example. The proofs (Problems 3.1 and 4) go in the markdown answer cells.
+markers of each stub; keep the function names, signatures and docstrings. `ch02/tpbvp.ipynb`
+is a worked example, not graded.
+
+## What is graded, and how
+
+- **Code ({code_points:g} points).** Hidden tests call your functions at inputs you have not
+  seen and compare their values with the reference solution's, or check properties every
+  correct answer has (boundary conditions, dynamics residuals, cost against the optimum).
+  Each function earns its own points: when one function calls another of yours, its tests use
+  the reference's version of the callee, so one mistake costs one function. The tests named
+  `whole_chain` run your functions together, the way the notebook does.
+- **Only definitions are graded.** From your code cells the grader takes the imports, the
+  function and class definitions, and the module-level constants those definitions read
+  (`alpha = 0.25`, `A, B = constants()`). Every other top-level statement is dropped:
+  demonstration cells, plots, loops, and calls such as `jax.config.update(...)`. Put what a
+  function needs inside it. Magics (`%matplotlib`) are skipped; a cell that does not parse costs
+  only what it defines; when a name is defined twice, the later definition wins.
+- **Limits.** Each call of one of your functions has a time limit (between {fastest:g} s and
+  {slowest:g} s of computing, depending on the test; the reference needs a fraction of it), and your
+  code may use {memory:g} MB of memory. A call that runs out of either fails that test only.
+  Your code runs in a separate process without network access and can read no other files.
+- **Written answers ({written_points:g} points)** are marked by people, with a rubric:
+
+{written}
+
+  Write them in the markdown cells that say *Your answer here* (double-click a cell to edit
+  it; write maths as LaTeX between dollar signs). Keep those cells: they are how your answers
+  are found. Adding cells right after an answer cell is fine.
 
 ## Check yourself
 
     make check NB=ch02/zermelos_problem.ipynb
     # or: .venv/bin/python -m autograder check ch02/zermelos_problem.ipynb
 
-The self-check runs your functions in a separate process and reports, function by function,
-public checks: shapes, types and properties you can verify yourself (boundary values, the
-costate equation following from your Hamiltonian, feasibility of your solutions). Your grade
-comes from hidden tests at other inputs: passing the self-check is necessary, not sufficient.
+or, inside a notebook, in a new cell after your code: `from check import check; check()` (or
+`check("noc_ode")` for one function). The self-check runs your functions in a separate process
+and reports, function by function, public checks: shapes, types and properties you can verify
+yourself. Your grade comes from hidden tests at other inputs: passing the self-check is
+necessary, not sufficient.
 
 ## Hand in
 
-The notebooks themselves, under their own file names.
+Upload the five notebooks to the course's Gradescope assignment, under their own file names
+({filenames}); a folder or a zip holding them works too. Save each notebook before you upload
+it: the grader reads the file, not your open session. A notebook you do not hand in scores 0.
 """
 
 STUDENT_MAKEFILE = """\
+PYTHON ?= python3
 PY := .venv/bin/python
 NB ?=
 
 .PHONY: install check
 install: .venv/.installed
 .venv/.installed: requirements.txt
-\tpython3.11 -m venv .venv
+\t$(PYTHON) -m venv .venv
 \t$(PY) -m pip install --quiet -r requirements.txt
 \ttouch $@
 
 check: install
 \t$(PY) -m autograder check $(NB)
 """
+
+
+def student_readme():
+    """The student README, from the catalog, the hidden tests' points and limits, and the
+    project's dependencies (so that it cannot drift from what is graded).
+
+    Returns
+    -------
+    str
+        Markdown.
+    """
+    from ..grade.hidden import hidden_tests
+    from ..sandbox.session import MEMORY_MB
+    rows, timeouts = [], []
+    for nb in NOTEBOOKS:
+        tests = hidden_tests(nb.stem)
+        timeouts += [t.timeout for t in tests]
+        points = {}
+        for test in tests:
+            points[test.function] = points.get(test.function, 0) + test.points
+        functions = ", ".join(f"`{f}` ({points.get(f, 0):g})" for f in nb.graded)
+        chain = sum(p for f, p in points.items() if f not in nb.graded)
+        rows.append(f"| `{nb.path}` | {functions}{f'; whole chain ({chain:g})' if chain else ''} "
+                    f"| {sum(points.values()):g} |")
+    table = "| notebook | functions (points) | total |\n| --- | --- | --- |\n" + "\n".join(rows)
+    written = "\n".join(f"  - `{nb.path}`: {q.title} ({q.points:g})" for nb in NOTEBOOKS for q in nb.written)
+    project = tomllib.loads((REPO_ROOT / "pyproject.toml").read_text())["project"]
+    low = project["requires-python"].split(",")[0].lstrip(">=")
+    return STUDENT_README.format(
+        python=f"{low} or newer", packages=", ".join(_names(_requirements())), table=table,
+        code_points=sum(t.points for nb in NOTEBOOKS for t in hidden_tests(nb.stem)),
+        fastest=min(timeouts), slowest=max(timeouts), memory=MEMORY_MB,
+        written_points=sum(q.points for nb in NOTEBOOKS for q in nb.written), written=written,
+        filenames=", ".join(f"`{nb.filename}`" for nb in NOTEBOOKS))
+
+
+def _names(requirements):
+    return [line.split(">")[0].split("<")[0].split("=")[0].strip() for line in requirements.splitlines() if line]
 
 
 def _requirements():
@@ -93,8 +167,7 @@ def build_student_release(out_dir):
     out_dir = fresh_folder(out_dir)
     for relative in (*(nb.path for nb in NOTEBOOKS + WORKED_EXAMPLES), "ch02/utils.py", *SELF_CHECK):
         _copy(relative, out_dir)
-    table = "\n".join(f"- `{nb.path}`: " + ", ".join(f"`{f}`" for f in nb.graded) for nb in NOTEBOOKS)
-    (out_dir / "README.md").write_text(STUDENT_README.format(table=table))
+    (out_dir / "README.md").write_text(student_readme())
     (out_dir / "Makefile").write_text(STUDENT_MAKEFILE)
     (out_dir / "requirements.txt").write_text(_requirements())
     return sorted(p for p in out_dir.rglob("*") if p.is_file())

@@ -1,4 +1,5 @@
-"""Build the solved copy of every notebook: each stub replaced by its reference source.
+"""Build the solved copy of every notebook: each stub replaced by its reference source, each
+written answer by the model answer.
 
 Solved notebooks are always built from the starters and the ``solutions``
 package, never edited by hand, so the two cannot drift apart.
@@ -10,8 +11,9 @@ import shutil
 from pathlib import Path
 
 import nbformat
+from solutions.written import MODEL_ANSWERS
 
-from ..catalog import CH02, CODE_ENDS, NOTEBOOKS, WORKED_EXAMPLES
+from ..catalog import CH02, CODE_ENDS, NOTEBOOKS, WORKED_EXAMPLES, cell_tag
 from ..notebooks.read import read_notebook
 from ..notebooks.source import parse_cell
 
@@ -95,8 +97,14 @@ def fill_stubs(notebook, sources):
 
 
 def solve_notebook(notebook):
-    """The solved version of one starter notebook: every stub filled with the reference."""
-    return fill_stubs(notebook, {name: reference_source(notebook, name) for name in notebook.graded})
+    """The solved version of one starter notebook: every stub filled with the reference, every
+    written answer with the model answer."""
+    nb = fill_stubs(notebook, {name: reference_source(notebook, name) for name in notebook.graded})
+    for cell in nb.cells:
+        model = MODEL_ANSWERS.get(cell_tag(cell, "answer"))
+        if model is not None:
+            cell.source = model.answer.strip()
+    return nb
 
 
 def build_solved(out_dir):

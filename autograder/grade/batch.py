@@ -155,6 +155,8 @@ def grade_all(submissions, out_dir, jobs=None, regrade=False):
         progress.step(student, document)
     rows.sort(key=lambda row: row[0])
     from .feedback import class_page
+    from .written import write_written_pages
+    write_written_pages([(f.name, f, out_dir / f.name) for f in folders], out_dir)
     write_atomic(out_dir / "index.html", class_page(rows))
     write_atomic(out_dir / "grades.csv", grades_csv(rows))
     return rows

@@ -24,7 +24,8 @@ figure { display: inline-block; margin: 0.5em; } figcaption { font-size: 0.9em; 
 """
 
 
-def _page(title, body):
+def page(title, body):
+    """A whole self-contained HTML page (the project's style, no script, nothing fetched)."""
     return (f"<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
             f"<title>{html.escape(title)}</title><style>{STYLE}</style></head>"
             f"<body>{body}</body></html>\n")
@@ -79,7 +80,7 @@ def student_page(student, notebooks):
                      + _function_rows(nb.tests) + "</table>")
         parts += [f"<figure><img src=\"{uri}\" alt=\"{html.escape(title)}\"><figcaption>"
                   f"{html.escape(title)}</figcaption></figure>" for title, uri in nb.figures]
-    return _page(f"Feedback for {student}", "".join(parts))
+    return page(f"Feedback for {student}", "".join(parts))
 
 
 def _histogram(totals, most):
@@ -129,4 +130,4 @@ def class_page(rows):
             + "<h2>Functions fully passed</h2><table><tr><th>notebook</th><th>function</th>"
               "<th>students</th><th></th></tr>" + rates + "</table>"
             + "<h2>Students</h2><table><tr><th>student</th><th>total</th></tr>" + students + "</table>")
-    return _page("Chapter 2: class results", body)
+    return page("Chapter 2: class results", body)

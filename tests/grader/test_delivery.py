@@ -16,7 +16,10 @@ from autograder.assign.gradescope import build_gradescope_zip
 from autograder.assign.release import build_student_release
 from autograder.assign.solved import solve_notebook
 from autograder.catalog import BY_STEM, NOTEBOOKS
+from autograder.grade.hidden import hidden_tests
 from autograder.grade.references import secret_lines
+from autograder.sandbox.session import MEMORY_MB
+from solutions.written import MODEL_ANSWERS
 from test_batch import GRADESCOPE_SCHEMA
 
 import jsonschema
@@ -59,10 +62,24 @@ def test_student_release_holds_no_solutions(release):
     assert not any(r.startswith(("solutions/", "autograder/grade/", "autograder/assign/")) for r in relative)
     assert {nb.path for nb in NOTEBOOKS} <= relative and "ch02/utils.py" in relative
     secret = set().union(*(secret_lines(nb) for nb in NOTEBOOKS))
+    secret |= {line.strip() for model in MODEL_ANSWERS.values() for line in model.answer.splitlines()
+               if len(line.strip()) >= 30}
     for path in files:
         text = path.read_text(errors="ignore")
         quoted = [line for line in secret if line in text]
         assert not quoted, f"{path.relative_to(release)} quotes the reference: {quoted[:3]}"
+
+
+def test_student_readme_states_points_limits_packages_and_what_is_graded(release):
+    text = (release / "README.md").read_text()
+    for nb in NOTEBOOKS:
+        points = sum(t.points for t in hidden_tests(nb.stem))
+        assert f"| `{nb.path}` |" in text and text.split(f"| `{nb.path}` |", 1)[1].split("\n", 1)[0] \
+            .rstrip().endswith(f"| {points:g} |")
+        assert all(f"({q.points:g})" in text and q.title in text for q in nb.written)
+    assert f"{MEMORY_MB} MB" in text and "sympy" in text and "jax.config.update" in text
+    assert "whole_chain" in text and "Gradescope" in text
+    assert "PYTHON ?= python3" in (release / "Makefile").read_text()
 
 
 def test_self_check_runs_from_inside_the_release(release):
