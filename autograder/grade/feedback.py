@@ -5,6 +5,7 @@ script and nothing fetched, so it reads the same offline.
 """
 import html
 from collections import defaultdict
+from urllib.parse import quote
 
 import numpy as np
 
@@ -51,13 +52,17 @@ def _function_rows(tests):
     return "".join(rows)
 
 
-def student_page(student, notebooks):
+def student_page(student, notebooks, notes=()):
     """The feedback page of one student.
 
     Parameters
     ----------
     student : str
+        Their name, already ``report.printable``.
     notebooks : list of autograder.testing.run.NotebookResult
+        Empty when the grader failed: the page then holds only ``notes``.
+    notes : sequence of str
+        Notes on the whole submission.
 
     Returns
     -------
@@ -66,12 +71,15 @@ def student_page(student, notebooks):
     """
     total = sum(nb.score for nb in notebooks)
     most = sum(nb.max_score for nb in notebooks)
-    parts = [f"<h1>Chapter 2 feedback: {html.escape(student)}</h1>",
-             f"<p>Total: {_score(total, most)}</p>",
-             "<table><tr><th>notebook</th><th>score</th></tr>"
-             + "".join(f"<tr><td><a href=\"#{nb.stem}\">{nb.stem}</a></td><td>{_score(nb.score, nb.max_score)}"
-                       f"{'' if nb.submitted else ' (not submitted)'}</td></tr>" for nb in notebooks)
-             + "</table>"]
+    parts = [f"<h1>Chapter 2 feedback: {html.escape(student)}</h1>"]
+    parts += [f"<p class=\"note\">{html.escape(note)}</p>" for note in notes]
+    if notebooks:
+        parts += [f"<p>Total: {_score(total, most)}</p>",
+                  "<table><tr><th>notebook</th><th>score</th></tr>"
+                  + "".join(f"<tr><td><a href=\"#{nb.stem}\">{nb.stem}</a></td><td>"
+                            f"{_score(nb.score, nb.max_score)}{'' if nb.submitted else ' (not submitted)'}"
+                            "</td></tr>" for nb in notebooks)
+                  + "</table>"]
     for nb in notebooks:
         parts.append(f"<h2 id=\"{nb.stem}\">{nb.stem} {_score(nb.score, nb.max_score)}</h2>")
         parts += [f"<p class=\"note\">{html.escape(note)}</p>" for note in nb.notes]
@@ -90,13 +98,16 @@ def _histogram(totals, most):
     return png_data_uri(figure)
 
 
-def class_page(rows):
+def class_page(rows, folders):
     """The class overview: score distribution, pass rate per function, links to every student.
 
     Parameters
     ----------
     rows : list of (str, dict)
-        Student and results document (Gradescope's schema).
+        Student (their name, already ``report.printable``) and results document (Gradescope's schema).
+    folders : dict
+        The output folder of each student, beside this page: every link is relative,
+        percent-encoded, and stays inside the output folder.
 
     Returns
     -------
@@ -121,8 +132,10 @@ def class_page(rows):
         f"<td><span class=\"bar\" style=\"width:{200 * passed[(stem, function)] / seen[(stem, function)]:.0f}px\">"
         f"</span></td></tr>" for stem, function in order if seen[(stem, function)])
     students = "".join(
-        f"<tr><td><a href=\"{html.escape(student)}/feedback.html\">{html.escape(student)}</a></td>"
-        f"<td>{_score(document['score'], most)}</td></tr>" for student, document in rows)
+        f"<tr><td><a href=\"./{quote(folders[student], safe='')}/feedback.html\">{html.escape(student)}</a>"
+        f"</td><td>{_score(document['score'], most)}"
+        f"{' (the grader failed; graded again next run)' if 'internal_error' in document['extra_data'] else ''}"
+        "</td></tr>" for student, document in rows)
     body = (f"<h1>Chapter 2: class results</h1><p>{len(rows)} students; mean "
             f"{np.mean(totals) if totals else 0:.2f} of {most:.2f}.</p>"
             + (f"<img src=\"{_histogram(totals, most)}\" alt=\"score distribution\">" if totals else "")

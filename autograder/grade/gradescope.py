@@ -1,18 +1,32 @@
 """Grade one Gradescope submission: ``ROOT/submission`` into ``ROOT/results/results.json``."""
-import shutil
+import os
+import stat
 import tempfile
 from pathlib import Path
 
 from ..catalog import NOTEBOOKS
+from ..notebooks.read import MAX_BYTES, NotebookError, open_regular
 from .batch import grade_all
 from .report import write_atomic
+
+
+def _entries(submission):
+    """Every path under ``submission`` that is not a folder (links to folders are listed, not entered)."""
+    for top, folders, files in os.walk(submission):  # os.walk does not follow links
+        yield from (path for path in (Path(top) / name for name in folders + files)
+                    if not stat.S_ISDIR(os.lstat(path).st_mode))
 
 
 def collect(submission, folder):
     """Copy the graded notebooks found anywhere under ``submission`` into ``folder``.
 
     Students upload files, folders or zips that Gradescope unpacks, so each
-    notebook is looked up by its file name; the first one in sorted path order wins.
+    notebook is looked up by its file name: the first regular file in sorted path
+    order wins. Uploads are read as a batch reads a student's folder
+    (``open_regular``: no links, pipes or devices); where the only entries of that
+    name are links, the first link itself is copied, so that grading refuses it and
+    says why; a file over the size limit is copied cut one byte past it, so that
+    grading refuses it as too large.
 
     Parameters
     ----------
@@ -20,10 +34,20 @@ def collect(submission, folder):
     folder : pathlib.Path
     """
     folder.mkdir(parents=True, exist_ok=True)
+    entries = sorted(_entries(submission))
     for nb in NOTEBOOKS:
-        found = sorted(p for p in submission.rglob(nb.filename) if p.is_file())
-        if found:
-            shutil.copyfile(found[0], folder / nb.filename)
+        named = [path for path in entries if path.name == nb.filename]
+        for path in named:
+            try:
+                with open_regular(path) as handle:
+                    (folder / nb.filename).write_bytes(handle.read(MAX_BYTES + 1))
+                break
+            except NotebookError:
+                continue
+        else:
+            links = [path for path in named if path.is_symlink()]
+            if links:
+                os.symlink(os.readlink(links[0]), folder / nb.filename)
 
 
 def run_gradescope(root):

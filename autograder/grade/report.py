@@ -8,9 +8,50 @@ import io
 import json
 import os
 import tempfile
+import unicodedata
 from pathlib import Path
 
 from ..catalog import NOTEBOOKS
+
+
+# Characters that must not reach a terminal, a CSV row or a page raw: controls (escape codes,
+# carriage returns, newlines), invisible format characters (bidirectional overrides), line and
+# paragraph separators, and lone surrogates (bytes of a file name that are not UTF-8).
+_HIDDEN = {"Cc", "Cf", "Cs", "Zl", "Zp"}
+# What a spreadsheet may run as a formula when a cell starts with it (OWASP's CSV injection rule).
+_FORMULA = ("=", "+", "-", "@", "\t", "\r")
+
+
+def printable(text):
+    """``text`` with every character that could act on a terminal or a table written as an escape.
+
+    Undecodable bytes of a file name (``os.fsdecode``'s surrogates) come out as ``\\x80`` to
+    ``\\xff``, ASCII controls as ``\\x00`` to ``\\x7f``, other hidden characters as ``\\uNNNN``
+    or ``\\UNNNNNNNN``, and a backslash as two, so that different texts stay different.
+
+    Parameters
+    ----------
+    text : str
+
+    Returns
+    -------
+    str
+    """
+    def one(ch):
+        code = ord(ch)
+        if ch == "\\":
+            return "\\\\"
+        if 0xDC80 <= code <= 0xDCFF:
+            return f"\\x{code - 0xDC00:02x}"
+        if unicodedata.category(ch) not in _HIDDEN:
+            return ch
+        return f"\\x{code:02x}" if code < 0x80 else f"\\u{code:04x}" if code < 0x10000 else f"\\U{code:08x}"
+    return "".join(map(one, text))
+
+
+def _text_cell(text):
+    """A CSV cell a spreadsheet shows as text, never runs as a formula."""
+    return "'" + text if text.startswith(_FORMULA) else text
 
 
 def write_atomic(path, text):
@@ -35,7 +76,7 @@ def write_atomic(path, text):
         raise
 
 
-def results_json(notebooks, fingerprint, seconds):
+def results_json(notebooks, fingerprint, seconds, notes=()):
     """Gradescope's results document for one student.
 
     Parameters
@@ -45,6 +86,8 @@ def results_json(notebooks, fingerprint, seconds):
         Digest of the submission's graded files (used to resume a batch).
     seconds : float
         Grading time.
+    notes : sequence of str
+        Notes on the whole submission, before the notebooks' own.
 
     Returns
     -------
@@ -54,7 +97,7 @@ def results_json(notebooks, fingerprint, seconds):
               "status": "passed" if t.passed else "failed", "output": t.output,
               "visibility": "visible"}
              for nb in notebooks for t in nb.tests]
-    notes = [f"{nb.stem}: {note}" for nb in notebooks for note in nb.notes]
+    notes = [*notes, *(f"{nb.stem}: {note}" for nb in notebooks for note in nb.notes)]
     return {
         "score": round(sum(nb.score for nb in notebooks), 4),
         "execution_time": round(seconds, 1),
@@ -74,19 +117,21 @@ def grades_csv(rows):
     Parameters
     ----------
     rows : list of (str, dict)
-        Student name and their results document, in any order.
+        Student name (already ``printable``: no raw control character can break a row)
+        and their results document, in any order.
 
     Returns
     -------
     str
-        Header ``student,<stems...>,total,max_total``; one row per student, sorted.
+        Header ``student,<stems...>,total,max_total``; one row per student, sorted. A name
+        that starts like a formula is written after a single quote.
     """
     out = io.StringIO()
     writer = csv.writer(out, lineterminator="\n")
     writer.writerow(["student", *(nb.stem for nb in NOTEBOOKS), "total", "max_total"])
     for student, document in sorted(rows, key=lambda row: row[0]):
         per = document["extra_data"]["notebooks"]
-        writer.writerow([student, *(_number(per[nb.stem]["score"]) for nb in NOTEBOOKS),
+        writer.writerow([_text_cell(student), *(_number(per[nb.stem]["score"]) for nb in NOTEBOOKS),
                          _number(document["score"]),
                          _number(sum(per[nb.stem]["max_score"] for nb in NOTEBOOKS))])
     return out.getvalue()

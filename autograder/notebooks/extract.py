@@ -12,6 +12,12 @@ from dataclasses import dataclass, field
 
 from .source import defined_names, global_reads, node_source, parse_cell
 
+#: Longest code cell read (characters); a cell of the course's notebooks is under 5 000.
+MAX_CELL_CHARS = 100_000
+#: Deepest syntax tree of a cell (the course's code: under 20); far below where compiling it
+#: here or in the worker runs out of stack.
+MAX_TREE_DEPTH = 500
+
 _IMPORTS = (ast.Import, ast.ImportFrom)
 _DEFINITIONS = (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef) + _IMPORTS
 
@@ -63,6 +69,31 @@ class Extraction:
         return set().union(*(c.names for c in self.chunks)) if self.chunks else set()
 
 
+def _tree_depth(tree):
+    deepest, todo = 0, [(tree, 1)]
+    while todo:
+        node, depth = todo.pop()
+        deepest = max(deepest, depth)
+        todo.extend((child, depth + 1) for child in ast.iter_child_nodes(node))
+    return deepest
+
+
+def _parse(source):
+    """A cell's tree and Python text, or why it cannot be used: the parser runs in the grader,
+    so a cell's size and nesting are bounded before anything recurses over its tree."""
+    if len(source) > MAX_CELL_CHARS:
+        return None, "", f"is {len(source)} characters long, more than the {MAX_CELL_CHARS} a cell may have"
+    try:
+        tree, text, error = parse_cell(source)
+    except (RecursionError, MemoryError):
+        return None, "", "nests its expressions too deeply to be read"
+    if error is not None:
+        return None, text, f"has a syntax error (line {error.lineno}: {error.msg})"
+    if _tree_depth(tree) > MAX_TREE_DEPTH:
+        return None, text, f"nests its expressions more than {MAX_TREE_DEPTH} levels deep"
+    return tree, text, None
+
+
 def _is_plain_assignment(node):
     if isinstance(node, ast.Assign):
         targets = node.targets
@@ -105,11 +136,9 @@ def extract_definitions(cells, only=None):
     problems = []
     parsed = []
     for number, cell in enumerate(cells, start=1):
-        tree, text, error = parse_cell(cell.source)
-        if error is not None:
-            problems.append(
-                f"code cell {number} has a syntax error (line {error.lineno}: {error.msg}); "
-                "nothing it defines could be graded")
+        tree, text, problem = _parse(cell.source)
+        if problem is not None:
+            problems.append(f"code cell {number} {problem}; nothing it defines could be graded")
         else:
             parsed.append((cell, tree, text))
     # Results of the notebook's own functions (demo runs) are not constants.

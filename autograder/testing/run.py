@@ -3,7 +3,7 @@ from collections import defaultdict
 from dataclasses import dataclass, field
 
 from ..notebooks.extract import extract_definitions
-from ..notebooks.read import NotebookError, code_cells, read_notebook
+from ..notebooks.read import NotebookError, code_cells, handed_in, read_notebook
 from ..sandbox import wire
 from .outcome import Outcome
 from .pictures import draw_all
@@ -129,7 +129,7 @@ def run_tests(notebook, path, tests, sandbox, reference=None, figures=()):
     NotebookResult
     """
     reference = reference or NoReference()
-    if not path.exists():
+    if not handed_in(path):
         reason = f"not submitted ({notebook.filename} is not in the submission)"
         return NotebookResult(notebook.stem, _zero(notebook, tests, reason), [reason], submitted=False)
     try:
