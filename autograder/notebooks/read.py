@@ -67,11 +67,6 @@ def _refuse_kind(name, mode):
         raise NotebookError(f"{name} is {kind}, not a notebook file; only regular files are graded")
 
 
-def _too_large(name):
-    return NotebookError(f"{name} is larger than {MAX_BYTES // 2**20} MB, the most a notebook may be; "
-                         "clear its outputs (Kernel > Restart & Clear Output) and hand it in again")
-
-
 def open_regular(path):
     """Open a regular file for reading, refusing links, devices, pipes and linked folders.
 
@@ -139,11 +134,10 @@ def read_regular(path):
         When ``open_regular`` refuses it, or it is too large.
     """
     with open_regular(path) as handle:
-        if os.fstat(handle.fileno()).st_size > MAX_BYTES:
-            raise _too_large(Path(path).name)
-        raw = handle.read(MAX_BYTES + 1)  # the file may grow after fstat
+        raw = handle.read(MAX_BYTES + 1)  # one byte more tells a file that is too large
     if len(raw) > MAX_BYTES:
-        raise _too_large(Path(path).name)
+        raise NotebookError(f"{Path(path).name} is larger than {MAX_BYTES // 2**20} MB, the most a notebook "
+                            "may be; clear its outputs (Kernel > Restart & Clear Output) and hand it in again")
     return raw
 
 
