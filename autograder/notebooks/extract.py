@@ -17,6 +17,9 @@ MAX_CELL_CHARS = 100_000
 #: Deepest syntax tree of a cell (the course's code: under 20); far below where compiling it
 #: here or in the worker runs out of stack.
 MAX_TREE_DEPTH = 500
+#: Most top-level statements taken from one notebook (the course's notebooks: under 100); what
+#: is kept is worked out in time that grows with the square of their number.
+MAX_STATEMENTS = 2000
 
 _IMPORTS = (ast.Import, ast.ImportFrom)
 _DEFINITIONS = (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef) + _IMPORTS
@@ -135,11 +138,15 @@ def extract_definitions(cells, only=None):
     candidates = []  # (chunk, is_definition, names read)
     problems = []
     parsed = []
+    statements = 0
     for number, cell in enumerate(cells, start=1):
         tree, text, problem = _parse(cell.source)
+        if problem is None and statements + len(tree.body) > MAX_STATEMENTS:
+            problem = f"takes the notebook past {MAX_STATEMENTS} top-level statements"
         if problem is not None:
             problems.append(f"code cell {number} {problem}; nothing it defines could be graded")
         else:
+            statements += len(tree.body)
             parsed.append((cell, tree, text))
     # Results of the notebook's own functions (demo runs) are not constants.
     functions = {n.name for _, tree, _ in parsed for n in tree.body

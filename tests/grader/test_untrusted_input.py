@@ -26,7 +26,7 @@ from autograder.grade.feedback import class_page
 from autograder.grade.gradescope import collect
 from autograder.grade.report import grades_csv, printable
 from autograder.notebooks import read
-from autograder.notebooks.extract import MAX_CELL_CHARS, MAX_TREE_DEPTH, extract_definitions
+from autograder.notebooks.extract import MAX_CELL_CHARS, MAX_STATEMENTS, MAX_TREE_DEPTH, extract_definitions
 from autograder.notebooks.read import MAX_BYTES, MAX_JSON_DEPTH, NotebookError, code_cells, read_notebook
 
 FULL_MARKS = REPO_ROOT / "examples" / "submissions" / "full_marks" / "analytic_problems.ipynb"
@@ -209,6 +209,16 @@ def test_a_cell_at_the_limits_is_kept_and_compiles():
     for chunk in extraction.chunks:
         exec(compile(chunk.source, "<cell>", "exec"), namespace)
     assert namespace["f"]() == MAX_TREE_DEPTH - 2
+
+
+def test_statements_past_the_notebooks_limit_cost_their_cell():
+    """What is kept is worked out in quadratic time: the number of statements is bounded."""
+    filler = "".join(f"a{i} = {i}\n" for i in range(MAX_STATEMENTS - 2))
+    extraction = extract_definitions(cells("def before():\n    return a0\n", filler, "def last():\n    return 1\n",
+                                           "def past():\n    return 2\n"))
+    assert extraction.names == {"before", "a0", "last"}  # exactly MAX_STATEMENTS statements are read
+    [problem] = extraction.problems
+    assert problem.startswith("code cell 4 takes the notebook past")
 
 
 def batch_depth(source):
