@@ -132,7 +132,7 @@ def class_page(rows, folders):
         f"<td><span class=\"bar\" style=\"width:{200 * passed[(stem, function)] / seen[(stem, function)]:.0f}px\">"
         f"</span></td></tr>" for stem, function in order if seen[(stem, function)])
     students = "".join(
-        f"<tr><td><a href=\"./{quote(folders[student], safe='')}/feedback.html\">{html.escape(student)}</a>"
+        f"<tr><td><a href=\"{quote(folders[student], safe='')}/feedback.html\">{html.escape(student)}</a>"
         f"</td><td>{_score(document['score'], most)}"
         f"{' (the grader failed; graded again next run)' if 'internal_error' in document['extra_data'] else ''}"
         "</td></tr>" for student, document in rows)
