@@ -1,11 +1,16 @@
 """Take a student's definitions out of a notebook without running its demonstration cells.
 
 What is kept, in notebook order: imports, function and class definitions, and
-the module-level assignments (constants, lambdas) that the kept definitions
-read, directly or through other kept assignments. Everything else (calls,
-plots, solver runs) is left out. A cell that does not parse loses only what it
-defines; when a name is defined twice, the later definition wins, as it would
-in a top-to-bottom run, because the chunks run in order.
+the module-level assignments to plain names that the kept definitions read,
+directly or through other kept assignments: constants, lambdas, and values
+built by the notebook's own code (``RIVER = River(M, l, v)``), which then run
+when the definitions are loaded. An assignment nothing kept reads is left out
+whatever it computes, so a demonstration's solver run costs no load time.
+Everything else (calls, plots, loops) is left out; a left-out statement that
+binds or changes a name a kept definition reads is named in the problems, with
+the reason. A cell that does not parse loses only what it defines; when a name
+is defined twice, the later definition wins, as it would in a top-to-bottom
+run, because the chunks run in order.
 """
 import ast
 from dataclasses import dataclass, field
@@ -74,17 +79,42 @@ def _is_plain_assignment(node):
                for t in targets for n in ast.walk(t))
 
 
-def _calls_any(node, names):
-    """Whether a statement calls one of ``names`` when it runs (calls inside lambdas do not count)."""
-    todo = [node]
+def _touched_names(node):
+    """Module-level names a statement binds (``a = ..``, ``a += ..``, loop targets) and those
+    it may change in place (``a[0] = ..``, ``a.b = ..``, ``a.append(..)``), not counting nested
+    scopes.
+
+    Returns
+    -------
+    tuple (set of str, set of str)
+    """
+    names, changed, todo = set(), set(), [node]
     while todo:
         current = todo.pop()
-        if isinstance(current, ast.Lambda):
+        if isinstance(current, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef, ast.Lambda,
+                                ast.ListComp, ast.SetComp, ast.DictComp, ast.GeneratorExp)):
             continue
-        if isinstance(current, ast.Call) and isinstance(current.func, ast.Name) and current.func.id in names:
-            return True
+        if isinstance(current, ast.Name) and isinstance(current.ctx, (ast.Store, ast.Del)):
+            names.add(current.id)
+        elif isinstance(current, (ast.Subscript, ast.Attribute)) and isinstance(current.ctx, (ast.Store, ast.Del)) \
+                or isinstance(current, ast.Call) and isinstance(current.func, ast.Attribute):
+            base = current.func.value if isinstance(current, ast.Call) else current.value
+            while isinstance(base, (ast.Subscript, ast.Attribute)):
+                base = base.value
+            if isinstance(base, ast.Name):
+                changed.add(base.id)
         todo.extend(ast.iter_child_nodes(current))
-    return False
+    return names, changed
+
+
+def _left_out(number, node, text, names, readers):
+    """The problem sentence for a left-out statement that touches names kept definitions read."""
+    first = text.splitlines()[node.lineno - 1].strip()
+    first = first if len(first) <= 60 else first[:57] + "..."
+    name = sorted(names)[0]
+    return (f"code cell {number}, line {node.lineno}: `{first}` is not run by the grader, which "
+            f"runs only imports, definitions and assignments to plain names (`{name} = ...`); "
+            f"{readers[name]} reads {name}, which may then be missing or different when it is graded")
 
 
 def extract_definitions(cells, only=None):
@@ -111,23 +141,28 @@ def extract_definitions(cells, only=None):
                 f"code cell {number} has a syntax error (line {error.lineno}: {error.msg}); "
                 "nothing it defines could be graded")
         else:
-            parsed.append((cell, tree, text))
-    # Results of the notebook's own functions (demo runs) are not constants.
-    functions = {n.name for _, tree, _ in parsed for n in tree.body
-                 if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef))}
-    for cell, tree, text in parsed:
+            parsed.append((number, cell, tree, text))
+    others = []  # (cell number, statement, text): statements never run
+    for number, cell, tree, text in parsed:
         for node in tree.body:
             is_definition = isinstance(node, _DEFINITIONS)
-            if is_definition or (_is_plain_assignment(node) and not _calls_any(node.value, functions)):
-                names = frozenset(defined_names(node))
-                if is_definition and only is not None and not isinstance(node, _IMPORTS) \
-                        and not names & only:
-                    continue
-                source = node_source(text, node)
-                chunk = Chunk(cell=cell.index, line=node.lineno, names=names, source=source)
-                candidates.append((chunk, is_definition, global_reads(source)))
+            if not (is_definition or _is_plain_assignment(node)):
+                others.append((number, node, text))
+                continue
+            names = frozenset(defined_names(node))
+            if is_definition and only is not None and not isinstance(node, _IMPORTS) \
+                    and not names & only:
+                continue
+            source = node_source(text, node)
+            chunk = Chunk(cell=cell.index, line=node.lineno, names=names, source=source)
+            candidates.append((chunk, is_definition, global_reads(source)))
 
-    needed = set().union(*(used for _, is_def, used in candidates if is_def)) if candidates else set()
+    readers = {}  # name read by a kept definition -> the first definition reading it
+    for chunk, is_def, used in candidates:
+        if is_def:
+            for name in used:
+                readers.setdefault(name, ", ".join(sorted(chunk.names)))
+    needed = set(readers)
     kept = {i for i, (_, is_def, _) in enumerate(candidates) if is_def}
     grew = True
     while grew:
@@ -137,4 +172,11 @@ def extract_definitions(cells, only=None):
                 kept.add(i)
                 needed |= used
                 grew = True
+    # Changing a module or a function in place (``plt.plot(..)``) is not a definition's input.
+    data = set(readers) - {n for chunk, is_def, _ in candidates if is_def for n in chunk.names}
+    for number, node, text in others:
+        bound, changed = _touched_names(node)
+        touched = bound & set(readers) | changed & data
+        if touched:
+            problems.append(_left_out(number, node, text, touched, readers))
     return Extraction(chunks=[candidates[i][0] for i in sorted(kept)], problems=problems)

@@ -42,6 +42,42 @@ def test_local_names_do_not_pull_in_demo_assignments():
     assert ex.names == {"f"}
 
 
+def test_values_built_by_the_notebooks_own_code_are_kept_when_a_definition_reads_them():
+    ex = extract_definitions(cells(
+        "def integration_constants():\n    return 2.0, -1.0\n",
+        "EXTREMAL_A, EXTREMAL_B = integration_constants()\n",
+        "class River:\n    def __init__(self, width):\n        self.width = width\n",
+        "RIVER = River(5)\nWIDE = River(50)\n",
+        "def f(t):\n    return EXTREMAL_A * t + EXTREMAL_B + RIVER.width\n",
+        "demo = f(1.0)\n"))
+    assert {"EXTREMAL_A", "EXTREMAL_B", "RIVER"} <= ex.names
+    assert not {"WIDE", "demo"} & ex.names and not ex.problems
+    assert run(ex)["f"](1.0) == 6.0
+
+
+def test_a_solver_run_no_definition_reads_costs_no_load_time():
+    ex = extract_definitions(cells("def solve():\n    raise RuntimeError('slow')\n",
+                                   "x_opt, u_opt = solve()\nsummary = {'u': u_opt}\n",
+                                   "def g(x):\n    return x\n"))
+    assert ex.names == {"solve", "g"} and not ex.problems
+    run(ex)
+
+
+@pytest.mark.parametrize("statement,line", [
+    ("params['k'] = 2", "params['k'] = 2"),
+    ("params.update(k=2)", "params.update(k=2)"),
+    ("for N in [10, 20]:\n    pass", "for N in [10, 20]:"),
+    ("if True:\n    RATE = 3", "if True:"),
+])
+def test_a_left_out_line_that_a_definition_reads_is_named_with_the_reason(statement, line):
+    ex = extract_definitions(cells("import numpy as np\nparams = {'k': 1}\n",
+                                   "def f():\n    return params['k'] + N + RATE + np.pi\n",
+                                   "np.set_printoptions(precision=3)\nf.calls = 0\nvalue = f()\n" + statement))
+    assert len(ex.problems) == 1, ex.problems
+    assert ex.problems[0].startswith(f"code cell 3, line 4: `{line}` is not run by the grader")
+    assert "f reads" in ex.problems[0]
+
+
 def test_magics_and_shell_escapes_are_skipped():
     ex = extract_definitions(cells("%matplotlib inline\n!pip install foo\nimport math\n",
                                    "%%time\ndef never(): pass\n", "def h():\n    return math.pi\n"))
