@@ -242,13 +242,10 @@ def euler_rollout(u, t_f, x0=0.0, y0=0.0):
         Cross-river positions.
     """
     u = np.asarray(u, dtype=float)
-    N = u.size
-    h = t_f / N
-    x, y = np.empty(N + 1), np.empty(N + 1)
-    x[0], y[0] = x0, y0
-    for i in range(N):
-        x[i + 1] = x[i] + h * (v * np.cos(u[i]) + flow(y[i]))
-        y[i + 1] = y[i] + h * v * np.sin(u[i])
+    h = t_f / u.size
+    # y does not depend on x: both recursions are cumulative sums, y's first.
+    y = y0 + np.concatenate([[0.0], np.cumsum(h * v * np.sin(u))])
+    x = x0 + np.concatenate([[0.0], np.cumsum(h * (v * np.cos(u) + flow(y[:-1])))])
     return x, y
 
 
@@ -332,3 +329,46 @@ def feasibility_report(x, y, u, t_f, u_max):
         "cost": discrete_cost(u, t_f),
         "active_controls": int(np.sum(np.abs(u) >= u_max - 1e-6)),
     }
+
+
+def loosened_optimal_cost(t_f, N, u_max, slack):
+    """Optimal cost of the discretised problem with every bound loosened by ``slack``.
+
+    The states may leave ``[0, M] x [0, l]`` and the headings exceed
+    ``u_max`` by up to ``slack``; dynamics and boundary conditions stay
+    exact. A looser box can only lower the optimum: this is the optimum a
+    solution that uses such a slack is judged against. Direct shooting on
+    :func:`euler_rollout` (SLSQP, finite-difference derivatives), started
+    from the reference's solution of the strict problem.
+
+    Parameters
+    ----------
+    t_f : float
+        Final time.
+    N : int
+        Number of Euler steps.
+    u_max : float
+        Bound on ``|u_i|`` before loosening.
+    slack : float
+        How far every bound is loosened, >= 0.
+
+    Returns
+    -------
+    float
+        The optimal cost ``sum_i h u_i^2``.
+    """
+    def terminal(u):
+        x, y = euler_rollout(u, t_f)
+        return np.array([x[N] - M, y[N] - l])
+
+    def inside(u):
+        x, y = euler_rollout(u, t_f)
+        x, y = x[1:N], y[1:N]
+        return np.concatenate([x, M - x, y, l - y]) + slack
+
+    u_strict = zermelo_direct_shooting(t_f, N, u_max, verbose=False)
+    result = minimize(lambda u: discrete_cost(u, t_f), u_strict, method="SLSQP",
+                      bounds=Bounds(-(u_max + slack) * np.ones(N), (u_max + slack) * np.ones(N)),
+                      constraints=[{"type": "eq", "fun": terminal}, {"type": "ineq", "fun": inside}],
+                      options={"maxiter": 1000, "ftol": 1e-13})
+    return discrete_cost(result.x, t_f)

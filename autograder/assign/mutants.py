@@ -47,6 +47,8 @@ MUTANTS = {
         M("zermelo_direct_shooting", "bounds=Bounds(-u_max * np.ones(N), u_max * np.ones(N))",
           "bounds=Bounds(-np.pi * np.ones(N), np.pi * np.ones(N))", "control bound ignored"),
         M("zermelo_direct_shooting", "h = t_f / N\n", "h = t_f / (N + 1)\n", "off-by-one step length"),
+        M("zermelo_direct_collocation", "    if z0 is None:\n", "    if True:\n", "initial guess z0 ignored"),
+        M("zermelo_direct_shooting", "    if u0 is None:\n", "    if True:\n", "initial guess u0 ignored"),
     ],
     "unicycle_optimal_control": [
         M("unicycle_dynamics", "u[0] * jnp.cos(x[2]), u[0] * jnp.sin(x[2])",

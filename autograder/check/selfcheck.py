@@ -56,7 +56,7 @@ def report(result):
         for test in tests:
             what, verdict = test.output.split("\n", 1)
             lines.append(f"  [{'ok' if test.passed else 'FAIL'}] {what}")
-            if not test.passed:
+            if verdict != "Passed.":  # a failure's reason, or a pass's note
                 lines.append(f"         {verdict}")
     lines += ["", REMINDER]
     return "\n".join(lines)

@@ -84,7 +84,7 @@ def _case(test):
 
 
 def _result(notebook, test, fraction, message=""):
-    verdict = "Passed." if fraction >= 1 else f"Failed: {message}"
+    verdict = f"Passed. {message}".strip() if fraction >= 1 else f"Failed: {message}"  # a pass may carry a note
     return TestResult(test_name(notebook, test), test.function, round(test.points * fraction, 4),
                       test.points, f"{test.what}\n{verdict}")
 

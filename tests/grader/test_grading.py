@@ -82,24 +82,36 @@ def _is_isolated(notebook, test_result):
                 if full_name(notebook, t) == test_result.name).isolated
 
 
-def alternative_sources(stem):
-    source = (ALTERNATIVES / f"{stem}.py").read_text()
-    tree = ast.parse(source)
-    return {node.name: node_source(source, node) for node in tree.body
-            if isinstance(node, ast.FunctionDef)}
+def alternative_sources(name, graded):
+    """Graded function -> its source in ``alternatives/<name>.py``, with the top-level statements
+    written since the previous graded function (helpers, constants built by them) before it, as
+    a student would put them in the stub's cell; the module docstring and the imports (the
+    notebook's own) are left out."""
+    source = (ALTERNATIVES / f"{name}.py").read_text()
+    body = [node for node in ast.parse(source).body if not isinstance(node, (ast.Import, ast.ImportFrom))]
+    if body and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant):
+        body = body[1:]
+    sources, pending = {}, []
+    for node in body:
+        pending.append(node_source(source, node))
+        if isinstance(node, ast.FunctionDef) and node.name in graded:
+            sources[node.name] = "\n".join(pending)
+            pending = []
+    return sources
 
 
-ALTERNATIVE_STEMS = sorted(p.stem for p in ALTERNATIVES.glob("*.py"))
+# alternatives/<notebook stem>.py, and more as <notebook stem>__<what differs>.py
+ALTERNATIVE_NAMES = sorted(p.stem for p in ALTERNATIVES.glob("*.py"))
 
 
 def test_every_notebook_has_an_alternative_implementation():
-    assert set(ALTERNATIVE_STEMS) == {nb.stem for nb in NOTEBOOKS}
+    assert {name.split("__")[0] for name in ALTERNATIVE_NAMES} == {nb.stem for nb in NOTEBOOKS}
 
 
-@pytest.mark.parametrize("stem", ALTERNATIVE_STEMS)
-def test_a_different_correct_implementation_gets_full_marks(stem, sandbox, tmp_path):
-    notebook = BY_STEM[stem]
-    sources = alternative_sources(stem)
+@pytest.mark.parametrize("name", ALTERNATIVE_NAMES)
+def test_a_different_correct_implementation_gets_full_marks(name, sandbox, tmp_path):
+    notebook = BY_STEM[name.split("__")[0]]
+    sources = alternative_sources(name, notebook.graded)
     assert set(sources) == set(notebook.graded)
     result = grade(notebook, fill_stubs(notebook, sources), sandbox, tmp_path)
     failed = [t.name + ": " + t.output for t in result.tests if not t.passed]

@@ -256,3 +256,37 @@ def test_verbose_prints_outcome_and_cost(capsys):
         assert printed == pytest.approx(cost(controls), abs=1e-5)
     zp.zermelo_direct_shooting(T_F, 10, 1.0, verbose=False)
     assert capsys.readouterr().out == ""
+
+
+@pytest.mark.parametrize("u_max", U_MAXES)
+def test_loosened_optimum_is_the_strict_one_at_zero_slack_and_below_it_with_slack(solutions, u_max):
+    """Loosening the box by eps lowers the optimum by about the bound multipliers times eps: at
+    most the first-order gain of the two bank constraints and of the control bounds."""
+    strict = cost(solutions[u_max]["collocation"][2])
+    assert zp.loosened_optimal_cost(T_F, N, u_max, 0.0) == pytest.approx(strict, rel=1e-9)
+    loose = zp.loosened_optimal_cost(T_F, N, u_max, 1e-3)
+    assert strict * (1 - 5e-4) < loose < strict * (1 - 1e-5)
+    # a feasible point of the loosened problem, found independently, is no cheaper than its optimum
+    _, y = euler(solutions[u_max]["shooting"])
+    assert loose <= strict and np.all(y >= -1e-3 - 1e-12)
+
+
+def test_a_loosened_collocation_in_the_courses_style_costs_no_less_than_the_loosened_optimum():
+    """The course's published notebook loosens every bound by 1e-3 and calls SLSQP."""
+    from scipy.optimize import Bounds, minimize
+    u_max, eps, h = 0.75, 1e-3, T_F / N
+    split = lambda z: (z[:N + 1], z[N + 1:2 * N + 2], z[2 * N + 2:])
+
+    def defects(z):
+        x, y, u = split(z)
+        return np.concatenate([x[1:] - x[:-1] - h * (np.cos(u) + C_FLOW * y[:-1] * (5 - y[:-1])),
+                               y[1:] - y[:-1] - h * np.sin(u), [x[0], y[0], x[N] - 10, y[N] - 5]])
+    lower = np.concatenate([np.zeros(2 * N + 2), -u_max * np.ones(N)]) - eps
+    upper = np.concatenate([10 * np.ones(N + 1), 5 * np.ones(N + 1), u_max * np.ones(N)]) + eps
+    z0 = np.concatenate([np.linspace(0, 10, N + 1), np.linspace(0, 5, N + 1), 0.5 * np.ones(N)])
+    result = minimize(lambda z: h * np.sum(split(z)[2] ** 2), z0, method="SLSQP",
+                      bounds=Bounds(lower, upper), constraints={"type": "eq", "fun": defects},
+                      options={"maxiter": 1000})
+    assert np.max(np.abs(defects(result.x))) < 1e-6
+    loose = zp.loosened_optimal_cost(T_F, N, u_max, eps)
+    assert loose * (1 - 1e-6) <= cost(split(result.x)[2]) <= loose * (1 + 1e-3)

@@ -14,15 +14,21 @@ def flow(y):
     return 0.35 / (l**2 / 4) * y * (l - y)
 
 
+SLACK = 1e-3  # bounds may be exceeded this much (the course's loosening); dynamics and ends are strict
+
+
 def _violation(x, y, u):
-    """Largest violation of the discretised problem's constraints (the notebook's NLP)."""
+    """Why the solution breaks the discretised problem's constraints (the notebook's NLP), or None."""
     h = T_F / N
     x_euler = x[:-1] + h * (v * np.cos(u) + flow(y[:-1]))
     y_euler = y[:-1] + h * v * np.sin(u)
-    defects = np.concatenate([x[1:] - x_euler, y[1:] - y_euler])
-    ends = [x[0], y[0], x[-1] - M, y[-1] - l]
-    outside = np.concatenate([-x, x - M, -y, y - l, np.abs(u) - U_MAX])
-    return max(np.max(np.abs(defects)), np.max(np.abs(ends)), max(outside.max(), 0.0))
+    defects = np.concatenate([x[1:] - x_euler, y[1:] - y_euler, [x[0], y[0], x[-1] - M, y[-1] - l]])
+    outside = max(np.concatenate([-x, x - M, -y, y - l, np.abs(u) - U_MAX]).max(), 0.0)
+    if not np.max(np.abs(defects)) < 1e-5:
+        return f"the Euler dynamics or the boundary conditions are violated by {np.max(np.abs(defects)):.1e}"
+    if not outside <= SLACK:
+        return f"a bound is violated by {outside:.1e} (up to {SLACK:g} is accepted)"
+    return None
 
 
 def _collocation(outcome, i):
@@ -31,8 +37,7 @@ def _collocation(outcome, i):
         assert x.shape == y.shape == (N + 1,) and u.shape == (N,)
     except (TypeError, ValueError, AssertionError, AttributeError):
         return f"should return x, y of shape ({N + 1},) and u of shape ({N},)"
-    worst = _violation(x, y, u)
-    return None if worst < 1e-5 else f"the solution violates a constraint by {worst:.1e}"
+    return _violation(x, y, u)
 
 
 def _shooting(outcome, i):
@@ -44,8 +49,8 @@ def _shooting(outcome, i):
     for ui in u:
         x.append(x[-1] + h * (v * np.cos(ui) + flow(y[-1])))
         y.append(y[-1] + h * v * np.sin(ui))
-    worst = _violation(np.array(x), np.array(y), u)
-    return None if worst < 1e-5 else f"the states your controls produce violate a constraint by {worst:.1e}"
+    why = _violation(np.array(x), np.array(y), u)
+    return why and f"the states your controls produce: {why}"
 
 
 CHECKS = (

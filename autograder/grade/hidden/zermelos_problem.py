@@ -3,7 +3,21 @@
 Both transcriptions are graded on what any correct solver must deliver:
 a feasible discrete trajectory (Euler dynamics, boundary conditions, bounds)
 whose cost is the optimum. The reference's solution is used only for its cost.
+
+Bounds may be violated by up to ``SLACK``: the course's own notebook loosens
+every box by 1e-3 because SLSQP is "finicky" about them. Such a solution is told
+so, and judged against the optimum of the box loosened by ``SLACK`` (a looser box
+gives a slightly lower cost). Dynamics and boundary conditions stay strict.
+
+Warm starts are graded on whether the solver starts where it is told: the
+problem for (10, 20, 0.75) has two optima, mirror images (u_i -> u_{N-1-i}),
+0.26 apart. Started at the one the default guess does not reach, a correct
+solver stays there (measured: within 2e-5 for SLSQP and trust-constr, in
+collocation, shooting and a u = u_max sin(w) parametrisation; 5.1e-3 with the
+course's 1e-3 loosening); one that ignores its guess returns the other.
 """
+import functools
+
 import numpy as np
 
 from solutions import zermelos_problem as ref
@@ -13,8 +27,10 @@ from ...testing.compare import as_array
 from ...testing.spec import Call, Figure, Score, Test
 
 SETTINGS = [(10.0, 20, 1.0), (10.0, 20, 0.75), (10.0, 16, 1.0)]
-FEASIBLE = 1e-5      # constraint violation allowed
-OPTIMAL = 1e-3       # relative excess cost allowed over the reference optimum
+FEASIBLE = 1e-5      # violation of the dynamics and boundary conditions allowed
+SLACK = 1e-3         # violation of the state and control bounds allowed (the course's eps)
+OPTIMAL = 1e-3       # relative excess cost allowed over the optimum
+STAYS = 5e-2         # how far from an optimal warm start a solver may end (10 x the widest correct one)
 
 
 def _straight_line_guess(N):
@@ -23,29 +39,48 @@ def _straight_line_guess(N):
     return np.concatenate([ref.M * s, ref.l * s, np.full(N, 0.7)])
 
 
-def _grade_trajectory(x, y, u, setting, optimum):
+@functools.lru_cache(maxsize=None)
+def _loosened_optimum(setting):
+    return ref.loosened_optimal_cost(*setting, SLACK)
+
+
+def _grade_trajectory(x, y, u, setting, optimum, start=None):
+    """Fraction and message for one trajectory: feasible (half), then optimal (all) and, when
+    started at an optimal guess ``start`` (controls), still there."""
     t_f, N, u_max = setting
     if x.shape != (N + 1,) or y.shape != (N + 1,) or u.shape != (N,):
         return 0.0, f"expected x, y of shape ({N + 1},) and u of shape ({N},)"
     if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y)) and np.all(np.isfinite(u))):
         return 0.0, "the solution has NaN or infinite values"
     report = ref.feasibility_report(x, y, u, t_f, u_max)
-    broken = [name.replace("_", " ") for name in ("dynamics", "initial", "terminal", "state_bounds",
-                                                   "control_bounds") if report[name] > FEASIBLE]
+    broken = [name for name in ("dynamics", "initial", "terminal") if report[name] > FEASIBLE]
+    broken += [name.replace("_", " ") for name in ("state_bounds", "control_bounds") if report[name] > SLACK + FEASIBLE]
     if broken:
         return 0.0, f"the solution is not feasible ({', '.join(broken)} violated)"
+    note = ""
+    used = max(report["state_bounds"], report["control_bounds"])
+    if used > FEASIBLE:
+        optimum = _loosened_optimum(setting)
+        note = (f"note: bounds exceeded by up to {used:.1e}, within the {SLACK:g} allowed (the course's "
+                f"loosening); the cost is compared with the optimum of the loosened problem")
     excess = (report["cost"] - optimum) / optimum
     if excess > OPTIMAL:
-        return 0.5, f"feasible, but the cost is {100 * excess:.2g}% above the optimum"
-    return 1.0, ""
+        return 0.5, "; ".join(filter(None, [f"feasible, but the cost is {100 * excess:.2g}% above the optimum", note]))
+    if start is not None:
+        moved = float(np.max(np.abs(u - start)))
+        if moved > STAYS:
+            return 0.0, (f"started at an optimal initial guess, your solver ended {moved:.2g} away from it "
+                         "(at another optimum): is the initial guess you were given used?")
+    return 1.0, note
 
 
 def _check_all(trajectory):
     """A check scoring each call's trajectory: half for feasibility, half for optimality (the
-    reference's solution of the same call gives the optimal cost)."""
+    reference's solution of the same call gives the optimal cost); a call started at an optimal
+    guess (``outcome.test_starts``) also has to stay there."""
     def check(outcome):
         fractions, messages = [], []
-        for i, setting in enumerate(outcome.test_settings):
+        for i, (setting, start) in enumerate(zip(outcome.test_settings, outcome.test_starts)):
             why = failure(outcome.student[i])
             if why:
                 fractions.append(0.0)
@@ -58,7 +93,7 @@ def _check_all(trajectory):
                 messages.append("the returned value does not have the documented form")
                 continue
             optimum = ref.discrete_cost(trajectory(outcome.reference(i), setting)[2], setting[0])
-            fraction, message = _grade_trajectory(x, y, u, setting, optimum)
+            fraction, message = _grade_trajectory(x, y, u, setting, optimum, start)
             fractions.append(fraction)
             if message:
                 messages.append(f"(t_f, N, u_max) = {setting}: {message}")
@@ -77,18 +112,29 @@ def _shooting(value, setting):
     return x, y, u
 
 
-def _solver_test(function, name, what, points, settings, trajectory, warm=None, isolated=True):
-    calls = tuple(Call(function, setting, {"verbose": False, **({} if warm is None else warm(setting))})
-                  for setting in settings)
+def _solver_test(function, name, what, points, settings, trajectory, warms=None):
+    """A test solving each setting; ``warms`` gives per call the warm-start keyword and, when the
+    guess is an optimum the solver must stay at, its controls."""
+    warms = warms or [({}, None)] * len(settings)
+    calls = tuple(Call(function, setting, {"verbose": False, **kwargs})
+                  for setting, (kwargs, _) in zip(settings, warms))
     check = _check_all(trajectory)
+    starts = [start for _, start in warms]
     return Test(function, name, what, points, calls,
-                lambda outcome: check(_with_settings(outcome, settings)), isolated=isolated, timeout=90)
+                lambda outcome: check(_with_settings(outcome, settings, starts)), timeout=90)
 
 
-def _with_settings(outcome, settings):
-    outcome.test_settings = settings
+def _with_settings(outcome, settings, starts):
+    outcome.test_settings, outcome.test_starts = settings, starts
     return outcome
 
+
+# The optimum the default guess reaches for (10, 20, 0.75) and its mirror image, the other optimum;
+# and the solution for u_max = 1, a warm start across a changed problem as in the course's notebook.
+_U_DEFAULT = ref.zermelo_direct_collocation(*SETTINGS[1], verbose=False)[2]
+_U_MIRROR = _U_DEFAULT[::-1].copy()
+_MIRROR = np.concatenate([*ref.euler_rollout(_U_MIRROR, SETTINGS[1][0]), _U_MIRROR])
+_WIDE = np.concatenate(ref.zermelo_direct_collocation(*SETTINGS[0], verbose=False))
 
 TESTS = (
     _solver_test("zermelo_direct_collocation", "solve",
@@ -96,15 +142,22 @@ TESTS = (
                  "feasible (Euler dynamics, boundary conditions, bounds) and optimal.", 6,
                  SETTINGS, _collocation),
     _solver_test("zermelo_direct_collocation", "warm_start",
-                 "Direct collocation from a given initial guess z0 reaches a feasible optimum.", 3,
-                 SETTINGS[1:2], _collocation, warm=lambda s: {"z0": _straight_line_guess(s[1])}),
+                 "Direct collocation for (10, 20, 0.75) from given initial guesses z0: from the solution for "
+                 "u_max = 1 and from a straight line it reaches a feasible optimum; from an optimum (the "
+                 "mirror image of the one the default guess reaches) it stays there.", 3,
+                 SETTINGS[1:2] * 3, _collocation,
+                 [({"z0": _WIDE}, None), ({"z0": _straight_line_guess(SETTINGS[1][1])}, None),
+                  ({"z0": _MIRROR}, _U_MIRROR)]),
     _solver_test("zermelo_direct_shooting", "solve",
                  "Direct shooting for (t_f, N, u_max) = (10, 20, 1), (10, 20, 0.75) and (10, 16, 1): "
                  "the Euler rollout of your controls is feasible and optimal.", 6,
                  SETTINGS, _shooting),
     _solver_test("zermelo_direct_shooting", "warm_start",
-                 "Direct shooting from a given initial guess u0 reaches a feasible optimum.", 3,
-                 SETTINGS[1:2], _shooting, warm=lambda s: {"u0": np.full(s[1], 0.5)}),
+                 "Direct shooting for (10, 20, 0.75) from given initial guesses u0: from constant headings "
+                 "it reaches a feasible optimum; from an optimum (the mirror image of the one the default "
+                 "guess reaches) it stays there.", 3,
+                 SETTINGS[1:2] * 2, _shooting,
+                 [({"u0": np.full(SETTINGS[1][1], 0.5)}, None), ({"u0": _U_MIRROR}, _U_MIRROR)]),
 )
 
 
