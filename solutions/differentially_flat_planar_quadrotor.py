@@ -320,3 +320,61 @@ def thrust_energy(x_poly, y_poly, t_f, n_nodes=64):
     t = 0.5 * t_f * (nodes + 1)
     _, controls = flat_outputs_to_states_controls(x_poly, y_poly, t)
     return float(0.5 * t_f * weights @ np.sum(controls ** 2, axis=1))
+
+
+def minimum_acceleration_energy(derivatives_0, derivatives_f, t_f, n_basis):
+    """The least ``integral_0^t_f z''(t)^2 dt`` over polynomials with ``n_basis`` coefficients
+    whose value and first three derivatives are given at both ends, computed exactly.
+
+    Independent of :func:`plan_flat_trajectory`: in normalised time s = t / t_f
+    the energy is ``c^T Q c / t_f^3`` with ``Q_jk = j (j-1) k (k-1) / (j + k - 3)``
+    for the monomial coefficients c, and the minimiser solves the KKT system
+    of the eight linear conditions. Both are solved in rational arithmetic
+    (the floats given are taken exactly), so the only rounding is the final
+    conversion.
+
+    Parameters
+    ----------
+    derivatives_0, derivatives_f : array_like, shape (4,)
+        ``(z, z', z'', z''')`` at ``t = 0`` and at ``t = t_f``.
+    t_f : float
+        Duration, > 0.
+    n_basis : int
+        Number of coefficients, >= 8.
+
+    Returns
+    -------
+    float
+        The minimum acceleration energy.
+    """
+    from fractions import Fraction
+
+    n, size = n_basis, n_basis + 8
+    scale = [Fraction(float(t_f)) ** j for j in range(4)]
+    rhs = [Fraction(float(d)) * s for d, s in zip(derivatives_0, scale)] + \
+          [Fraction(float(d)) * s for d, s in zip(derivatives_f, scale)]
+
+    def falling(k, j):
+        out = 1
+        for i in range(j):
+            out *= k - i
+        return out
+
+    A = [[Fraction(falling(k, j) if k == j else 0) for k in range(n)] for j in range(4)] + \
+        [[Fraction(falling(k, j)) for k in range(n)] for j in range(4)]
+    Q = [[Fraction(j * (j - 1) * k * (k - 1), j + k - 3) if j > 1 and k > 1 else Fraction(0)
+          for k in range(n)] for j in range(n)]
+    # KKT: [2Q A^T; A 0] [c; lambda] = [0; rhs], by Gauss-Jordan elimination.
+    K = [[2 * Q[i][k] for k in range(n)] + [A[r][i] for r in range(8)] + [Fraction(0)] for i in range(n)] + \
+        [A[r] + [Fraction(0)] * 8 + [rhs[r]] for r in range(8)]
+    for col in range(size):
+        pivot = next(r for r in range(col, size) if K[r][col] != 0)
+        K[col], K[pivot] = K[pivot], K[col]
+        K[col] = [value / K[col][col] for value in K[col]]
+        for r in range(size):
+            if r != col and K[r][col] != 0:
+                factor = K[r][col]
+                K[r] = [a - factor * b for a, b in zip(K[r], K[col])]
+    c = [K[i][size] for i in range(n)]
+    energy = sum(c[j] * Q[j][k] * c[k] for j in range(n) for k in range(n))
+    return float(energy / Fraction(float(t_f)) ** 3)

@@ -26,8 +26,18 @@ MUTANTS = {
           "sign of the tilt-rate term in x'''"),
         M("get_flat_output_derivatives", "xdd = -specific_force_y * np.tan(phi)",
           "xdd = -specific_force_y * np.sin(phi)", "sin instead of tan"),
+        M("get_flat_output_derivatives", "specific_force_y = ydd + g", "specific_force_y = ydd + 9.807",
+          "the argument g ignored"),
         M("plan_flat_trajectory", "scale = float(t_f) ** np.arange(4)", "scale = np.ones(4)",
           "derivatives not rescaled to normalised time"),
+        M("plan_flat_trajectory", "for i in range(n_basis - 8)]", "for i in range(0)]",
+          "n_basis ignored: the degree-7 plan always"),
+        M("plan_flat_trajectory", "        poly = Polynomial(np.linalg.solve(A, rhs))\n",
+          "        wide = np.array([[Polynomial.basis(k).deriv(j)(end) for k in range(n_basis)]\n"
+          "                         for end in (0.0, 1.0) for j in range(4)])\n"
+          "        poly = Polynomial(np.linalg.lstsq(wide, rhs, rcond=None)[0])\n"
+          "        free = []\n",
+          "minimum-norm coefficients (lstsq) instead of the least acceleration energy"),
         M("plan_flat_trajectory", "np.concatenate([flat_0[i] * scale, flat_f[i] * scale])",
           "np.concatenate([flat_f[i] * scale, flat_0[i] * scale])", "start and end swapped"),
         M("flat_outputs_to_states_controls", "phi = np.arctan2(-xdd, b)", "phi = np.arctan2(xdd, b)",

@@ -12,7 +12,7 @@ from scipy.integrate import quad, solve_ivp
 from solutions.differentially_flat_planar_quadrotor import (
     I_zz, acceleration_energy, boundary_state_errors, dynamics_residual,
     flat_outputs_to_states_controls, g, get_flat_output_derivatives, l, m,
-    plan_flat_trajectory, quadrotor_dynamics, simulate_open_loop, thrust_energy)
+    minimum_acceleration_energy, plan_flat_trajectory, quadrotor_dynamics, simulate_open_loop, thrust_energy)
 
 HOVER_0 = np.zeros(6)
 HOVER_F = np.array([4.0, 0.0, 2.0, 0.0, 0.0, 0.0])
@@ -127,6 +127,36 @@ def test_extra_basis_minimises_acceleration_energy(n_basis):
     energies = [sum(acceleration_energy(p, t_f) for p in
                     plan_flat_trajectory(state_0, state_f, t_f, n_basis=n)) for n in (8, n_basis)]
     assert energies[1] < energies[0]
+
+
+# Example 2.4.5's states in the notebook: the issue measured the reference there at n_basis = 12.
+EXAMPLE = (np.array([4.0, 2.0, 6.0, 2.0, -np.pi / 4, -1.0]), np.zeros(6), 3.0)
+
+
+def test_minimum_energy_by_hand():
+    # Rest to rest over a unit distance with n_basis = 8: the only plan is the septic smoothstep
+    # (test above), so the minimum is its energy.
+    t_f = 2.0
+    smooth = Polynomial([0, 0, 0, 0, 35, -84, 70, -20])
+    scaled = Polynomial(smooth.coef / t_f ** np.arange(8))
+    want = acceleration_energy(scaled, t_f)
+    got = minimum_acceleration_energy([0, 0, 0, 0], [1, 0, 0, 0], t_f, 8)
+    assert got == pytest.approx(want, rel=1e-13)
+    # more coefficients can only lower it, never below what n_basis = 30 reaches
+    lower = [minimum_acceleration_energy([0, 0, 0, 0], [1, 0, 0, 0], t_f, n) for n in (8, 9, 10, 12, 30)]
+    assert all(a >= b for a, b in zip(lower, lower[1:])) and lower[-1] > 0
+
+
+@pytest.mark.parametrize("n_basis", [9, 10, 12, 14])
+@pytest.mark.parametrize("state_0, state_f, t_f", CASES + [EXAMPLE])
+def test_the_reference_reaches_the_exact_minimum_energy(state_0, state_f, t_f, n_basis):
+    """In rational arithmetic the minimum for the issue's case at n_basis = 12 is 62.0230026322
+    (x); the reference reaches 62.0230026305 (it meets the conditions to 3e-10)."""
+    plans = plan_flat_trajectory(state_0, state_f, t_f, n_basis=n_basis)
+    ends = [get_flat_output_derivatives(s) for s in (state_0, state_f)]
+    for i, poly in enumerate(plans):
+        least = minimum_acceleration_energy(ends[0][i], ends[1][i], t_f, n_basis)
+        assert acceleration_energy(poly, t_f) == pytest.approx(least, rel=1e-8)
 
 
 def test_acceleration_energy_by_hand():

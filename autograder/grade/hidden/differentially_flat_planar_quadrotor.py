@@ -15,6 +15,23 @@ MOVING = np.array([2.5, -1.0, 1.0, 0.8, -0.25, 0.6])
 BOUNDARY_PAIRS = [(HOVER_0, HOVER_F, 3.0), (HOVER_0, TILTED, 2.0), (MOVING, TILTED, 4.0)]
 
 STATES = [(HOVER_0, 0.0, 0.0), (TILTED, 0.0, 0.0), (TILTED, 1.5, -2.0), (MOVING, -0.5, 0.7)]
+GRAVITIES = [(TILTED, 0.0, 0.0, 3.7), (MOVING, -0.5, 0.7, 1.62), (TILTED, 1.5, -2.0, 24.79)]
+
+# Plans with free coefficients, and the issue's case (the notebook's Example 2.4.5 states).
+EXAMPLE = (np.array([4.0, 2.0, 6.0, 2.0, -np.pi / 4, -1.0]), np.zeros(6), 3.0)
+ENERGY_CALLS = [(*BOUNDARY_PAIRS[2], 10), (*BOUNDARY_PAIRS[1], 12), (*EXAMPLE, 12)]
+# Relative excess energy allowed over the exact minimum: the correct planners tried (the
+# reference, a KKT system in t as in the course's notebook, a null space in normalised time)
+# stay below 1e-7 up to n_basis = 12; the mistakes caught are 100 % above.
+ENERGY = 1e-5
+
+
+def _minimum_energies(state_0, state_f, t_f, n_basis):
+    ends = [ref.get_flat_output_derivatives(s) for s in (state_0, state_f)]
+    return [ref.minimum_acceleration_energy(ends[0][i], ends[1][i], t_f, n_basis) for i in range(2)]
+
+
+MINIMA = [_minimum_energies(*call) for call in ENERGY_CALLS]
 
 # Flat outputs to recover states from: a rest-to-rest plan and a generic pair of polynomials.
 POLYNOMIALS = [ref.plan_flat_trajectory(HOVER_0, HOVER_F, 3.0),
@@ -37,6 +54,24 @@ def _boundary_reason(outcome, i):
     worst = float(np.max(np.abs(errors)))
     return None if worst < 1e-6 else \
         f"the states at t = 0 or t = t_f differ from the requested ones (largest error {worst:.1e})"
+
+
+def _energy_reason(outcome, i):
+    """Plan i has at most n_basis coefficients, meets its boundary states, and each flat output's
+    acceleration energy is the least possible (the docstring's choice among all that meet them)."""
+    why = _boundary_reason(outcome, i)
+    if why:
+        return why
+    n_basis, t_f = ENERGY_CALLS[i][3], ENERGY_CALLS[i][2]
+    for name, poly, least in zip("xy", outcome.student[i].value, MINIMA[i]):
+        used = len(np.trim_zeros(poly.convert().coef, "b"))
+        if used > n_basis:
+            return f"{name}_poly has {used} coefficients where n_basis = {n_basis} allows at most {n_basis}"
+        excess = (ref.acceleration_energy(poly, t_f) - least) / least
+        if excess > ENERGY:
+            return (f"with n_basis = {n_basis}, the acceleration energy of {name}(t) is {100 * excess:.3g} % "
+                    "above the least possible one among the polynomials that meet the boundary states")
+    return None
 
 
 def _dynamics_check(outcome):
@@ -78,6 +113,10 @@ TESTS = (
          "vertical acceleration and jerk.", 4,
          tuple(Call("get_flat_output_derivatives", (s, ydd, yddd)) for s, ydd, yddd in STATES),
          matches_reference(rtol=1e-8, atol=1e-10)),
+    Test("get_flat_output_derivatives", "gravity",
+         "The same with another gravitational acceleration g (the Moon's, Mars's, Jupiter's).", 2,
+         tuple(Call("get_flat_output_derivatives", (s, ydd, yddd), {"g": g}) for s, ydd, yddd, g in GRAVITIES),
+         matches_reference(rtol=1e-8, atol=1e-10)),
     Test("plan_flat_trajectory", "unique_plan",
          "With n_basis = 8 the boundary conditions fix the polynomials: they equal the expected ones.", 3,
          tuple(Call("plan_flat_trajectory", pair) for pair in BOUNDARY_PAIRS),
@@ -87,6 +126,11 @@ TESTS = (
          tuple(Call("plan_flat_trajectory", pair, {"n_basis": n}) for pair in BOUNDARY_PAIRS
                for n in (8, 10)),
          per_call(_boundary_reason)),
+    Test("plan_flat_trajectory", "least_energy",
+         "With n_basis = 10 and 12: n_basis coefficients, the boundary states met, and the least "
+         "acceleration energy of each flat output among all such polynomials.", 3,
+         tuple(Call("plan_flat_trajectory", call[:3], {"n_basis": call[3]}) for call in ENERGY_CALLS),
+         per_call(_energy_reason)),
     Test("flat_outputs_to_states_controls", "values",
          "States and thrusts recovered from given flat outputs on a grid of times.", 4,
          tuple(Call("flat_outputs_to_states_controls", (*polys, TIMES)) for polys in POLYNOMIALS),

@@ -1,5 +1,6 @@
 """Correct answers written another way: thrust from the vertical balance, the boundary system
-solved directly in t, and the tilt rate by polynomial algebra."""
+in t with the course's basis matrix and the least energy from its KKT system, and the tilt rate
+by polynomial algebra."""
 import numpy as np
 from numpy.polynomial import Polynomial
 
@@ -15,16 +16,20 @@ def get_flat_output_derivatives(state, ydd=0, yddd=0, g=9.807):
 
 
 def plan_flat_trajectory(state_0, state_f, t_f, n_basis=8):
-    rows = []
-    for time in (0.0, t_f):
-        for order in range(4):
-            basis = [Polynomial.basis(k).deriv(order)(time) for k in range(n_basis)]
-            rows.append(basis)
-    A = np.array(rows)
+    # The course's basis matrix in t; the least acceleration energy from the KKT system of
+    # min c^T Q c subject to A c = b, Q_jk = integral_0^t_f psi_j'' psi_k'' dt.
+    basis_functions = [Polynomial.basis(k) for k in range(n_basis)]
+    basis_matrix = np.array([[psi.deriv(order)(time) for psi in basis_functions]
+                             for time in (0.0, t_f) for order in range(4)])
+    energy = np.array([[(p.deriv(2) * q.deriv(2)).integ()(t_f) for q in basis_functions]
+                       for p in basis_functions])
+    kkt = np.block([[2 * energy, basis_matrix.T], [basis_matrix, np.zeros((8, 8))]])
     (x0, y0), (xf, yf) = get_flat_output_derivatives(state_0), get_flat_output_derivatives(state_f)
-    x_coef = np.linalg.lstsq(A, np.concatenate([x0, xf]), rcond=None)[0]
-    y_coef = np.linalg.lstsq(A, np.concatenate([y0, yf]), rcond=None)[0]
-    return Polynomial(x_coef), Polynomial(y_coef)
+    plans = []
+    for start, end in ((x0, xf), (y0, yf)):
+        solution = np.linalg.solve(kkt, np.concatenate([np.zeros(n_basis), start, end]))
+        plans.append(Polynomial(solution[:n_basis]))
+    return plans[0], plans[1]
 
 
 def flat_outputs_to_states_controls(x_poly, y_poly, t):
