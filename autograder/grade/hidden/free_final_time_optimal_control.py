@@ -38,8 +38,12 @@ def _vanishes(outcome, i):
     if residual is None or residual.shape != (5,):
         return "should return the 5 boundary residuals, shape (5,)"
     worst = float(np.max(np.abs(residual)))
-    return None if worst < 1e-8 else \
-        f"the residuals do not vanish at the optimal solution (largest {worst:.1e})"
+    if worst < 1e-8:
+        return None
+    hint = (" (only the last one, the free-final-time condition: it is alpha t_f + H(1) = 0; the chapter's "
+            "printed alpha r + r H(1) = 0 is wrong, see the warning in the notebook)"
+            if np.max(np.abs(residual[:4])) < 1e-8 else "")
+    return f"the residuals do not vanish at the optimal solution (largest {worst:.1e}){hint}"
 
 
 def _detects(outcome, i):
@@ -65,8 +69,14 @@ def _final_time(outcome, i):
     except (TypeError, ValueError):
         return "the solve did not give a final time"
     want = float(ref.closed_form_final_time(alpha, beta))
-    return None if abs(t_f - want) <= 1e-4 * want else \
-        "solve_bvp with your functions converges to another final time than the optimal one"
+    if abs(t_f - want) <= 1e-4 * want:
+        return None
+    misprint = (1800.0 * beta / alpha) ** 0.25  # what the chapter's printed condition leads to
+    if abs(t_f - misprint) <= 1e-4 * misprint:
+        return (f"solve_bvp with your functions converges to t_f = {t_f:.4f}, the final time of the chapter's "
+                "misprinted condition alpha r + r H(1) = 0; the correct one is alpha r + H(1) = 0 (see the "
+                "warning in the notebook)")
+    return "solve_bvp with your functions converges to another final time than the optimal one"
 
 
 TESTS = (
