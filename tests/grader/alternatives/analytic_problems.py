@@ -1,12 +1,21 @@
-"""Correct answers written another way: exponentials with solved constants, a rationalised root."""
+"""Correct answers written another way: exponentials with constants solved once, at the notebook's
+top level, by the student's own helper (``EXTREMAL_A, EXTREMAL_B = integration_constants()``,
+which the extractor must keep), and a rationalised root."""
 import numpy as np
+
+
+def integration_constants():
+    """a, b of x = a e^{rt} + b e^{-rt} - 5/2 (r = sqrt 2) with x(0) = 1, x(1) = 3."""
+    r = 2 ** 0.5
+    return np.linalg.solve([[1.0, 1.0], [np.exp(r), np.exp(-r)]], [3.5, 5.5])
+
+
+EXTREMAL_A, EXTREMAL_B = integration_constants()
 
 
 def extremal_curve(t):
     r = 2 ** 0.5
-    # x = a e^{rt} + b e^{-rt} - 5/2 with x(0) = 1, x(1) = 3
-    a, b = np.linalg.solve([[1.0, 1.0], [np.exp(r), np.exp(-r)]], [3.5, 5.5])
-    return a * np.exp(r * np.asarray(t)) + b * np.exp(-r * np.asarray(t)) - 2.5
+    return EXTREMAL_A * np.exp(r * np.asarray(t)) + EXTREMAL_B * np.exp(-r * np.asarray(t)) - 2.5
 
 
 def min_effort_state(t):
