@@ -92,3 +92,23 @@ def test_ode_accepts_a_single_state():
     assert dz.shape == (5,)
     # dz/dtau = t_f (x2, -p2 / beta, 0, -p1, 0).
     np.testing.assert_allclose(dz, [-4.0, -6.0, 0.0, -8.0, 0.0])
+
+
+def test_the_chapters_printed_condition_converges_silently_to_another_final_time():
+    """Example 2.2.1 prints alpha r + r H(1) = 0, i.e. H(1) = -alpha; with H(1) = -1800 beta / T^4 that
+    gives T = (1800 beta / alpha)^(1/4), 6.51 for alpha = beta = 1, not the optimal 4.48. The
+    notebook warns about it; solve_bvp reports success with either."""
+    from scipy.integrate import solve_bvp
+    from solutions.free_final_time_optimal_control import initial_guess
+
+    def printed(z0, zf):
+        x1f, x2f, p1f, p2f, r = zf
+        u = -p2f
+        return np.array([z0[0] - 10, z0[1], x1f, x2f, r + 0.5 * r * u**2 + r * p1f * x2f + r * p2f * u])
+
+    tau = np.linspace(0.0, 1.0, 11)
+    sol = solve_bvp(free_final_time_double_integrator, printed, tau, initial_guess(tau), tol=1e-6)
+    assert sol.success
+    assert sol.y[4, 0] == pytest.approx(1800 ** 0.25, rel=1e-6)
+    assert 1800 ** 0.25 == pytest.approx(6.5135556, rel=1e-7)
+    assert solve(1, 1).y[4, 0] == pytest.approx(closed_form_final_time(1, 1), rel=1e-6)
