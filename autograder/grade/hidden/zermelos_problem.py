@@ -84,20 +84,20 @@ def _check_all(trajectory):
             why = failure(outcome.student[i])
             if why:
                 fractions.append(0.0)
-                messages.append(why)
+                messages.append((False, why))
                 continue
             try:
                 x, y, u = trajectory(outcome.student[i].value, setting)
             except (TypeError, ValueError, IndexError):
                 fractions.append(0.0)
-                messages.append("the returned value does not have the documented form")
+                messages.append((False, "the returned value does not have the documented form"))
                 continue
             optimum = ref.discrete_cost(trajectory(outcome.reference(i), setting)[2], setting[0])
             fraction, message = _grade_trajectory(x, y, u, setting, optimum, start)
             fractions.append(fraction)
-            if message:
-                messages.append(f"(t_f, N, u_max) = {setting}: {message}")
-        return Score(float(np.mean(fractions)), "; ".join(messages[:2]))
+            if message:  # a failure's reason, or a note on a pass (listed after the failures)
+                messages.append((fraction >= 1, f"(t_f, N, u_max) = {setting}: {message}"))
+        return Score(float(np.mean(fractions)), "; ".join(m for _, m in sorted(messages, key=lambda m: m[0])[:2]))
     return check
 
 

@@ -4,7 +4,6 @@ one particular solution of the eight conditions plus the null space of their mat
 null-space coordinates chosen for the least acceleration energy."""
 import numpy as np
 from numpy.polynomial import Polynomial
-from scipy.linalg import null_space
 
 
 def get_flat_output_derivatives(state, ydd=0, yddd=0, g=9.807):
@@ -15,6 +14,8 @@ def get_flat_output_derivatives(state, ydd=0, yddd=0, g=9.807):
 
 
 def plan_flat_trajectory(state_0, state_f, t_f, n_basis=8):
+    from scipy.linalg import null_space  # the notebook does not import it
+
     powers = np.arange(n_basis)
     conditions = np.array([[Polynomial.basis(k).deriv(d)(s) for k in powers] for s in (0.0, 1.0) for d in range(4)])
     hessian = np.array([[(Polynomial.basis(j).deriv(2) * Polynomial.basis(k).deriv(2)).integ()(1.0)
