@@ -24,11 +24,26 @@ def _plan_reason(outcome, i):
     return None if error < 1e-6 else f"the trajectory misses the boundary states by {error:.1e}"
 
 
+def _uses_n_basis(outcome, i):
+    value = outcome.student[i].value
+    if isinstance(value, (tuple, list)) and all(
+            isinstance(p, Polynomial) and 8 < len(np.trim_zeros(p.coef, "b")) <= 10 for p in value):
+        return None
+    return "should return two Polynomial objects using the n_basis = 10 coefficients"
+
+
 CHECKS = (
     Test("get_flat_output_derivatives", "hover",
          "At a hover the flat outputs are the position and every derivative is 0.", 1,
          (Call("get_flat_output_derivatives", (HOVER,)),),
          per_call(equals((np.array([1.0, 0, 0, 0]), np.array([2.0, 0, 0, 0])), atol=1e-12))),
+    Test("get_flat_output_derivatives", "gravity",
+         "With g = 3.7 (Mars), a level state tilted by 0.3 rad has x'' = -3.7 tan(0.3): the argument g is used.", 1,
+         (Call("get_flat_output_derivatives", (np.array([0.0, 0.0, 0.0, 0.0, 0.3, 0.0]),), {"g": 3.7}),),
+         per_call(equals((np.array([0.0, 0.0, -3.7 * np.tan(0.3), 0.0]), np.zeros(4)), atol=1e-12))),
+    Test("plan_flat_trajectory", "n_basis",
+         "With n_basis = 10 each flat output uses more than 8 and at most 10 coefficients.", 1,
+         (Call("plan_flat_trajectory", (HOVER, GOAL, 2.0), {"n_basis": 10}),), per_call(_uses_n_basis)),
     Test("flat_outputs_to_states_controls", "shapes", "States (len(t), 6) and controls (len(t), 2).", 1,
          (Call("flat_outputs_to_states_controls",
                (Polynomial([0.0, 1.0]), Polynomial([1.0, 0.0, 0.5]), np.linspace(0, 1, 4))),),
