@@ -41,7 +41,7 @@ GRADESCOPE_SCHEMA = {
 
 #: Scores of the student with realistic mistakes (one or two per notebook, see examples.MISTAKES).
 REALISTIC_MISTAKES = {"unicycle_optimal_control": 19.0, "analytic_problems": 12.0, "zermelos_problem": 13.0,
-                      "free_final_time_optimal_control": 6.0, "differentially_flat_planar_quadrotor": 12.0}
+                      "free_final_time_optimal_control": 6.0, "differentially_flat_planar_quadrotor": 10.33}
 
 
 @pytest.fixture
