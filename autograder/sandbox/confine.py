@@ -1,23 +1,59 @@
-"""Confinement of a sandbox child: namespaces, a minimal file-system view, limits, no privileges.
+"""Confinement of a sandbox worker: namespaces, a minimal file-system view, limits, no privileges.
 
-Runs in the sandbox (standard library only). As root, the child gets its own
-mount, PID, network and IPC namespaces and a root directory that holds only
-what Python needs (the system's /usr, /lib, /etc, the interpreter and the
-third-party site-packages, read-only) plus its own writable work folder and
-/tmp, then drops to an unprivileged user. Being PID 1 of its namespace, when
-it ends every process it started ends with it. Without root it keeps only the
-resource limits.
+Runs in the sandbox (standard library only); the grader imports it too, to find
+out which confinement this machine allows (:func:`probe`).
+
+Three modes:
+
+``root``
+    The keeper (the worker's parent) enters new mount, PID, network and IPC
+    namespaces; the worker, PID 1 of the new PID namespace, builds a root
+    directory that holds only what Python needs, read-only, and a writable
+    size-limited /tmp, then becomes a uid of its own (``UID_BASE`` plus the
+    keeper's pid: concurrent workers never share one, so the per-user process
+    limit is per student).
+``user namespace``
+    Without root, where Linux allows it: the same namespaces under a new user
+    namespace in which the grader's uid is 0. The worker builds the same root,
+    then gives up every capability, for good, before student code runs (uid 0
+    of a user namespace owns the mounts it made; without capabilities it can
+    change none of them).
+``none``
+    No namespaces: only the resource limits. ``python -m autograder grade``
+    refuses to run in this mode unless told ``--unconfined``.
+
+In both confined modes, when the worker ends every process it started ends
+with it (it is PID 1 of its namespace).
 """
 import ctypes
 import os
 import resource
+import sys
 
-CLONE_NEWNS, CLONE_NEWPID, CLONE_NEWNET, CLONE_NEWIPC = 0x00020000, 0x20000000, 0x40000000, 0x08000000
-MS_RDONLY, MS_NOSUID, MS_NODEV, MS_REMOUNT, MS_BIND, MS_REC, MS_PRIVATE = 1, 2, 4, 32, 4096, 16384, 1 << 18
+CLONE_NEWNS, CLONE_NEWPID, CLONE_NEWNET, CLONE_NEWIPC, CLONE_NEWUSER = (
+    0x00020000, 0x20000000, 0x40000000, 0x08000000, 0x10000000)
+MS_RDONLY, MS_NOSUID, MS_NODEV, MS_NOEXEC, MS_REMOUNT, MS_BIND, MS_REC, MS_PRIVATE = (
+    1, 2, 4, 8, 32, 4096, 16384, 1 << 18)
+PR_CAPBSET_DROP, PR_SET_SECUREBITS, PR_SET_NO_NEW_PRIVS, PR_CAP_AMBIENT, PR_CAP_AMBIENT_CLEAR_ALL = 24, 28, 38, 47, 4
+#: Securebits: uid 0 gains no capabilities by exec, and no ambient ones; locked.
+SECUREBITS = 0b11000011
+CAPABILITY_VERSION_3 = 0x20080522
+
+ROOT, USER_NAMESPACE, NONE = "root", "user namespace", "none"
+#: Set (to anything) to make :func:`probe` report no confinement, as a kernel without
+#: namespaces would: it can only take protection away (tests of the refusal use it).
+DISABLE_VARIABLE = "CH02_SANDBOX_NO_NAMESPACES"
+#: As root, worker uids (and gids) are ``UID_BASE + keeper pid``: pids are below 2**22.
+UID_BASE = 1_500_000_000
+UID_SPAN = 1 << 22
+#: Size of a worker's writable /tmp (its work folder), in MB.
+WRITABLE_MB = 256
 
 SYSTEM_PATHS = ("/usr", "/lib", "/lib64", "/lib32", "/bin", "/sbin", "/etc")
 DEVICES = ("null", "zero", "urandom", "random")
-UNPRIVILEGED = 65534  # nobody / nogroup
+NAMESPACES = CLONE_NEWNS | CLONE_NEWPID | CLONE_NEWNET | CLONE_NEWIPC
+_KNOBS = ("/proc/sys/kernel/unprivileged_userns_clone", "/proc/sys/user/max_user_namespaces",
+          "/proc/sys/kernel/apparmor_restrict_unprivileged_userns")
 
 _libc = ctypes.CDLL(None, use_errno=True)
 
@@ -33,12 +69,114 @@ def _mount(source, target, fstype, flags, data=None):
                        ctypes.c_ulong(flags), data and data.encode()), f"mount {target}")
 
 
-def enter_namespaces():
-    """Give the calling process new mount, network and IPC namespaces; its next child starts a
-    new PID namespace. Returns False (and changes nothing) when that is not allowed."""
-    if os.geteuid() != 0:
-        return False
-    return _libc.unshare(CLONE_NEWNS | CLONE_NEWPID | CLONE_NEWNET | CLONE_NEWIPC) == 0
+def _write(path, text):
+    with open(path, "w") as handle:
+        handle.write(text)
+
+
+def enter(mode):
+    """Enter the worker's namespaces (the keeper calls this; its next child is the worker).
+
+    Parameters
+    ----------
+    mode : str
+        ``ROOT`` or ``USER_NAMESPACE``.
+
+    Returns
+    -------
+    tuple of int
+        ``(uid, gid)`` the worker is to run as, inside its namespaces.
+
+    Raises
+    ------
+    OSError
+        When the kernel refuses.
+    """
+    if mode == ROOT:
+        _check(_libc.unshare(NAMESPACES), "unshare")
+        ident = UID_BASE + os.getpid() % UID_SPAN
+        return ident, ident
+    uid, gid = os.geteuid(), os.getegid()
+    _check(_libc.unshare(CLONE_NEWUSER | NAMESPACES), "unshare(CLONE_NEWUSER)")
+    _write("/proc/self/setgroups", "deny")
+    _write("/proc/self/uid_map", f"0 {uid} 1")
+    _write("/proc/self/gid_map", f"0 {gid} 1")
+    return 0, 0
+
+
+def _trial(mode):
+    """In a child process: enter ``mode``, mount a tmpfs and take the worker's identity."""
+    uid, gid = enter(mode)
+    _mount(None, "/", None, MS_REC | MS_PRIVATE)
+    _mount("tmpfs", "/tmp", "tmpfs", MS_NOSUID | MS_NODEV, "size=1m")  # in the child's own mount namespace
+    os.setgid(gid)
+    os.setuid(uid)
+
+
+def _in_child(function, *args):
+    """Run ``function(*args)`` in a forked child; None if it worked, else its error's text."""
+    read, write = os.pipe()
+    pid = os.fork()
+    if pid == 0:
+        os.close(read)
+        code = 0
+        try:
+            function(*args)
+        except BaseException as exc:
+            os.write(write, str(exc).encode()[:500])
+            code = 1
+        os._exit(code)
+    os.close(write)
+    with os.fdopen(read, "rb") as handle:
+        error = handle.read().decode()
+    _, status = os.waitpid(pid, 0)
+    return None if status == 0 else (error or f"status {status}")
+
+
+def probe():
+    """Which confinement workers can get on this machine (tried in a child process).
+
+    Returns
+    -------
+    tuple of str
+        ``(mode, reason)``: mode is ``ROOT``, ``USER_NAMESPACE`` or ``NONE``;
+        reason says why there is no confinement (empty otherwise).
+    """
+    if os.environ.get(DISABLE_VARIABLE):
+        return NONE, f"{DISABLE_VARIABLE} is set"
+    if not sys.platform.startswith("linux"):
+        return NONE, f"{sys.platform} has no Linux namespaces"
+    failures = []
+    for mode in ((ROOT,) if os.geteuid() == 0 else ()) + (USER_NAMESPACE,):
+        error = _in_child(_trial, mode)
+        if error is None:
+            return mode, ""
+        failures.append(f"{mode}: {error}")
+    knobs = []
+    for path in _KNOBS:
+        try:
+            with open(path) as handle:
+                knobs.append(f"{path[10:].replace('/', '.')} = {handle.read().strip()}")
+        except OSError:
+            pass
+    return NONE, "; ".join(failures + knobs)
+
+
+def _locked_flags(path):
+    """The flags of the mount holding ``path`` that a user namespace may not clear."""
+    return os.statvfs(path).f_flag & (MS_NOSUID | MS_NODEV | MS_NOEXEC)
+
+
+def _mounts_under(target):
+    """Mount points at or below ``target`` (from /proc/self/mountinfo)."""
+    found = []
+    with open("/proc/self/mountinfo") as handle:
+        for line in handle:
+            point = line.split()[4]
+            point = point.encode().decode("unicode_escape")  # octal escapes of spaces and the like
+            if point == target or point.startswith(target.rstrip("/") + "/"):
+                found.append(point)
+    return found
 
 
 def _bind(source, root, writable=False):
@@ -51,12 +189,30 @@ def _bind(source, root, writable=False):
         os.makedirs(os.path.dirname(target), exist_ok=True)
         open(target, "a").close()
     _mount(source, target, None, MS_BIND | MS_REC)
-    if not writable:
-        _mount(None, target, None, MS_REMOUNT | MS_BIND | MS_RDONLY | MS_NOSUID | MS_REC)
+    if not writable:  # every mount of the tree: a recursive bind brings the mounts below along, writable
+        for point in _mounts_under(target):
+            _mount(None, point, None, MS_REMOUNT | MS_BIND | MS_RDONLY | MS_NOSUID | _locked_flags(point))
 
 
-def build_root(root, read_only, writable):
+def _hide(path, root):
+    """Cover ``path`` (a folder or a file) with something empty and unreadable."""
+    target = root + path
+    if os.path.isdir(target):
+        _mount("tmpfs", target, "tmpfs", MS_RDONLY | MS_NOSUID | MS_NODEV | MS_NOEXEC, "size=4k,mode=000")
+    elif os.path.lexists(target):
+        empty = root + "/.hidden"
+        if not os.path.exists(empty):
+            open(empty, "w").close()
+            os.chmod(empty, 0)
+        _mount(empty, target, None, MS_BIND)
+        _mount(None, target, None, MS_REMOUNT | MS_BIND | MS_RDONLY | MS_NOSUID | _locked_flags(target))
+
+
+def build_root(root, read_only, hidden=(), writable=()):
     """Make ``root`` a minimal file system and change root into it (in the new namespaces).
+
+    The new root is read-only but for ``writable`` and /tmp, a tmpfs of
+    ``WRITABLE_MB`` (the worker's work folder); the current folder becomes /tmp.
 
     Parameters
     ----------
@@ -64,37 +220,82 @@ def build_root(root, read_only, writable):
         An empty folder to build in (a tmpfs is mounted on it).
     read_only : list of str
         Folders to show read-only, besides the system's.
+    hidden : list of str
+        Files and folders inside those to cover with something empty and unreadable.
     writable : list of str
-        Folders to show writable (the work folder).
+        Folders to show writable.
     """
     _mount(None, "/", None, MS_REC | MS_PRIVATE)
-    _mount("tmpfs", root, "tmpfs", MS_NOSUID | MS_NODEV, "size=64m,mode=755")
+    _mount("tmpfs", root, "tmpfs", MS_NOSUID | MS_NODEV, "size=1m,mode=755")
     for path in (*SYSTEM_PATHS, *read_only):
         _bind(path, root)
+    for path in hidden:
+        _hide(path, root)
     for path in writable:
         _bind(path, root, writable=True)
     for device in DEVICES:
         _bind(f"/dev/{device}", root, writable=True)
     os.makedirs(root + "/proc", exist_ok=True)
-    _mount("proc", root + "/proc", "proc", MS_NOSUID | MS_NODEV)
+    _mount("proc", root + "/proc", "proc", MS_NOSUID | MS_NODEV | MS_NOEXEC)
     os.makedirs(root + "/tmp", exist_ok=True)
-    os.chmod(root + "/tmp", 0o1777)
+    _mount("tmpfs", root + "/tmp", "tmpfs", MS_NOSUID | MS_NODEV, f"size={WRITABLE_MB}m,mode=1777")
     os.chroot(root)
+    os.chdir("/")
+    _mount(None, "/", None, MS_REMOUNT | MS_BIND | MS_RDONLY | MS_NOSUID | MS_NODEV)
+    os.chdir("/tmp")
 
 
-def drop_privileges():
-    """Become the unprivileged user (only root can, and must)."""
-    if os.geteuid() == 0:
+class _CapHeader(ctypes.Structure):
+    _fields_ = [("version", ctypes.c_uint32), ("pid", ctypes.c_int)]
+
+
+class _CapData(ctypes.Structure):
+    _fields_ = [("effective", ctypes.c_uint32), ("permitted", ctypes.c_uint32),
+                ("inheritable", ctypes.c_uint32)]
+
+
+def drop_privileges(uid, gid):
+    """Become ``uid``/``gid`` with no capabilities, for good (also across exec).
+
+    Parameters
+    ----------
+    uid, gid : int
+        Inside the worker's namespaces (0 in a user namespace: the grader's uid).
+    """
+    _check(_libc.prctl(PR_SET_SECUREBITS, SECUREBITS, 0, 0, 0), "securebits")
+    with open("/proc/sys/kernel/cap_last_cap") as handle:
+        last = int(handle.read())
+    for capability in range(last + 1):
+        _check(_libc.prctl(PR_CAPBSET_DROP, capability, 0, 0, 0), "drop capability")
+    _check(_libc.prctl(PR_CAP_AMBIENT, PR_CAP_AMBIENT_CLEAR_ALL, 0, 0, 0), "ambient capabilities")
+    if uid != 0:
         os.setgroups([])
-        os.setgid(UNPRIVILEGED)
-        os.setuid(UNPRIVILEGED)
+    os.setgid(gid)
+    os.setuid(uid)
+    empty = (_CapData * 2)()
+    _check(_libc.capset(ctypes.byref(_CapHeader(CAPABILITY_VERSION_3, 0)), empty), "capset")
+    _check(_libc.prctl(PR_SET_NO_NEW_PRIVS, 1, 0, 0, 0), "no new privileges")
 
 
-def set_limits(memory_mb, file_mb=64, processes=256, cpu_seconds=None):
-    """Resource limits of the student's process and everything it starts."""
+def prefer_as_oom_victim():
+    """Under memory pressure the kernel's OOM killer takes this process (and its children) first."""
+    _write("/proc/self/oom_score_adj", "1000")
+
+
+def set_limits(memory_mb, confined, file_mb=64, processes=256, cpu_seconds=None):
+    """Resource limits of the student's process and everything it starts.
+
+    Parameters
+    ----------
+    memory_mb : int
+        Address space (data segment) limit.
+    confined : bool
+        Whether the worker has a uid (or user namespace) of its own: only then does
+        the per-user process limit count this worker alone.
+    """
     limits = [(resource.RLIMIT_DATA, memory_mb << 20), (resource.RLIMIT_FSIZE, file_mb << 20),
               (resource.RLIMIT_CORE, 0)]
-    if os.geteuid() == 0:  # per-user process count: only meaningful for the unprivileged user
+    if confined:
         limits.append((resource.RLIMIT_NPROC, processes))
     if cpu_seconds:
         limits.append((resource.RLIMIT_CPU, cpu_seconds))

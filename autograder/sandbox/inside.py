@@ -168,35 +168,41 @@ def _run_cases(cases, student, send, decode, encode):
 
         send({"event": "case_done"})
 
-def _child(payload_fd, results_fd, output_fd, control, site_dirs):
-    """A keeper process that starts the worker, waits for it, and says how it ended."""
+def _child(payload_fd, results_fd, output_fd, control, config):
+    """A keeper process that enters the worker's namespaces, starts the worker, waits for it,
+    and says how it ended."""
     from wire import dumps
 
-    control.close()
-    os.setsid()
-    signal.signal(signal.SIGCHLD, signal.SIG_DFL)
-    devnull = os.open(os.devnull, os.O_RDONLY)
-    os.dup2(devnull, 0)
-    os.dup2(output_fd, 1)
-    os.dup2(output_fd, 2)
-    stream = os.fdopen(payload_fd, "rb")
-    setup = json.loads(stream.readline())
-    confined = confine.enter_namespaces()
-    go_r, go_w = os.pipe()
-    pid = os.fork()
-    if pid == 0:
+    try:
+        control.close()
+        os.setsid()
+        signal.signal(signal.SIGCHLD, signal.SIG_DFL)
+        devnull = os.open(os.devnull, os.O_RDONLY)
+        os.dup2(devnull, 0)
+        os.dup2(output_fd, 1)
+        os.dup2(output_fd, 2)
+        stream = os.fdopen(payload_fd, "rb")
+        setup = json.loads(stream.readline())
+        confine.prefer_as_oom_victim()  # the keeper and the worker: never the grader
+        identity = None if config["mode"] == confine.NONE else confine.enter(config["mode"])
+        go_r, go_w = os.pipe()
+        pid = os.fork()
+        if pid == 0:
+            os.close(go_w)
+            os.read(go_r, 1)  # wait until the keeper has reported this process's pid
+            _worker(setup, stream, results_fd, config, identity)
+        os.close(go_r)
+        stream.close()
+        os.write(results_fd, dumps({"event": "started", "pid": pid}))
         os.close(go_w)
-        os.read(go_r, 1)  # wait until the keeper has reported this process's pid
-        _worker(setup, stream, results_fd, confined, site_dirs)
-    os.close(go_r)
-    stream.close()
-    os.write(results_fd, dumps({"event": "started", "pid": pid}))
-    os.close(go_w)
-    _, status = os.waitpid(pid, 0)
-    if os.WIFSIGNALED(status):
-        os.write(results_fd, dumps({"event": "ended", "signal": os.WTERMSIG(status)}))
-    elif os.WEXITSTATUS(status) != 0:
-        os.write(results_fd, dumps({"event": "ended", "code": os.WEXITSTATUS(status)}))
+        _, status = os.waitpid(pid, 0)
+        if os.WIFSIGNALED(status):
+            os.write(results_fd, dumps({"event": "ended", "signal": os.WTERMSIG(status)}))
+        elif os.WEXITSTATUS(status) != 0:
+            os.write(results_fd, dumps({"event": "ended", "code": os.WEXITSTATUS(status)}))
+    except BaseException as exc:  # never run student code unconfined: the run fails instead
+        os.write(2, f"the sandbox could not start a confined worker: {exc}\n".encode())
+        os.write(results_fd, dumps({"event": "ended", "code": 70}))
     os._exit(0)
 
 
@@ -207,22 +213,33 @@ def _use_compilation_cache(folder):
         jax.config.update("jax_compilation_cache_dir", folder)
 
 
-def _worker(setup, stream, results_fd, confined, site_dirs):
-    """The process that runs student code: confined, limited, unprivileged."""
+def _worker(setup, stream, results_fd, config, identity):
+    """The process that runs student code: confined, limited, without privileges.
+
+    ``identity`` is the ``(uid, gid)`` to run as inside the worker's namespaces,
+    or None when there are none (then it runs unconfined, in its work folder).
+    """
     workdir, cache = setup["workdir"], setup["jax_cache"]
     try:
-        if confined:
-            for folder in (workdir, cache):
-                os.chown(folder, confine.UNPRIVILEGED, confine.UNPRIVILEGED)
-            root = workdir + ".root"
-            os.makedirs(root, exist_ok=True)
+        if identity is not None:
+            if config["mode"] == confine.ROOT:  # the cache becomes this worker's (each has a uid of its own)
+                for folder, folders, files in os.walk(cache):
+                    os.lchown(folder, *identity)
+                    for name in files:
+                        os.lchown(os.path.join(folder, name), *identity)
             code_dir = os.path.dirname(os.path.abspath(__file__))
-            confine.build_root(root, [sys.base_prefix, *site_dirs, code_dir], [workdir, cache])
+            confine.build_root(workdir, [sys.base_prefix, *config["site_dirs"], code_dir],
+                               hidden=config["hidden"], writable=[cache])
+            workdir = "/tmp"
         os.chdir(workdir)
-        os.environ.update(HOME=workdir, TMPDIR=workdir)
+        # Nothing of the grader's environment: the zygote's own (made from nothing) with this home.
+        os.environ.update(HOME=workdir, TMPDIR=workdir, MPLCONFIGDIR=workdir + "/.matplotlib")
+        if "tempfile" in sys.modules:
+            sys.modules["tempfile"].tempdir = None
         _use_compilation_cache(cache)
-        confine.set_limits(setup["memory_mb"])
-        confine.drop_privileges()
+        confine.set_limits(setup["memory_mb"], confined=identity is not None)
+        if identity is not None:
+            confine.drop_privileges(*identity)
         sys.stdout = io.TextIOWrapper(os.fdopen(1, "wb", buffering=0), write_through=True)
         sys.stderr = sys.stdout
         _run_child(setup, stream, results_fd)
@@ -232,7 +249,8 @@ def _worker(setup, stream, results_fd, confined, site_dirs):
 
 def main():
     control = socket.socket(fileno=int(sys.argv[1]))
-    sys.path.extend(sys.argv[2:])
+    config = json.loads(sys.argv[2])
+    sys.path.extend(config["site_dirs"])
     sys.meta_path.insert(0, _BlockGraderImports)
     _preload()
     import wire  # noqa: F401  (loaded before forking, as is confine)
@@ -247,7 +265,7 @@ def main():
             return
         pid = os.fork()
         if pid == 0:
-            _child(*fds, control, sys.argv[2:])
+            _child(*fds, control, config)
         for fd in fds:
             os.close(fd)
         control.sendall(f"{pid}\n".encode())

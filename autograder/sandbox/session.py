@@ -4,12 +4,14 @@ A fault in one case (a time-out, a crash, garbage on the pipe) costs that case
 only: its child is killed and a new one takes the remaining cases.
 """
 import atexit
+import importlib.metadata
 import json
 import os
 import queue
 import select
 import shutil
 import signal
+import site
 import socket
 import subprocess
 import sys
@@ -20,8 +22,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from . import wire
-from ..catalog import CH02
+from . import confine, wire
+from ..catalog import CH02, REPO_ROOT
 
 HERE = Path(__file__).resolve().parent
 MAX_LINE = 64 << 20
@@ -73,9 +75,83 @@ class BatchResult:
     output: str = ""
 
 
+PROJECT = "ch02_open_loop_control"
+PACKAGES = ("solutions", "autograder")
+#: What a checkout holds besides the packages that no worker may read (when a site folder is one).
+CHECKOUT = ("build", "ch02", "tests", "examples")
+PACKAGE_FOLDERS = ("site-packages", "dist-packages")
+
+
 def _site_dirs():
+    """Folders of installed packages the sandbox's Python searches: this interpreter's, and
+    those its .pth files add (a venv that takes its third-party packages from another)."""
     paths = sysconfig.get_paths()
-    return sorted({paths["purelib"], paths["platlib"]})
+    found = [paths["purelib"], paths["platlib"], *(p for p in sys.path if Path(p).name in PACKAGE_FOLDERS)]
+    return sorted({p for p in found if os.path.isdir(p)})
+
+
+def _is_project(folder, name):
+    """Whether the entry ``name`` of a site folder belongs to this project (an editable or a
+    regular install: its packages, metadata, finders and path files)."""
+    stem = name.split(".")[0].split("-")[0]
+    if stem in PACKAGES or name.startswith("__editable__"):
+        return True
+    if name.lower().replace("-", "_").startswith(PROJECT):
+        return True
+    if name.endswith((".pth", ".egg-link")):
+        try:
+            text = (Path(folder) / name).read_text(errors="replace")
+        except OSError:
+            return False
+        return any(mark in text for mark in (str(REPO_ROOT), PROJECT, *(f"/{p}" for p in PACKAGES)))
+    return False
+
+
+def hidden_paths(site_dirs):
+    """Everything of the project in the site folders a worker sees, and in its checkout.
+
+    Parameters
+    ----------
+    site_dirs : list of str
+        The site folders bound into the sandbox.
+
+    Returns
+    -------
+    list of str
+        Files and folders a worker's root must cover, found by name and from the
+        installed distribution's RECORD.
+    """
+    base = sysconfig.get_paths(vars={"base": sys.base_prefix, "platbase": sys.base_prefix})
+    folders = sorted({*site_dirs, base["purelib"], base["platlib"], *site.getsitepackages()})
+    hidden = {str(REPO_ROOT / name) for name in (*PACKAGES, *CHECKOUT)}
+    for folder in folders:
+        try:
+            names = os.listdir(folder)
+        except OSError:
+            continue
+        hidden.update(os.path.join(folder, n) for n in names if _is_project(folder, n))
+        for dist in importlib.metadata.distributions(path=[folder]):
+            if (dist.metadata["Name"] or "").lower().replace("-", "_") == PROJECT:
+                # A top-level entry, or (in the __pycache__ every module shares) the file itself.
+                hidden.update(os.path.join(folder, *f.parts[:2 if f.parts[0] == "__pycache__" else 1])
+                              for f in dist.files or () if f.parts[0] != "..")
+    return sorted(hidden)
+
+
+_confinement = []
+
+
+def confinement():
+    """The confinement this machine gives workers, found once per process.
+
+    Returns
+    -------
+    tuple of str
+        ``(mode, reason)`` as :func:`autograder.sandbox.confine.probe` gives them.
+    """
+    if not _confinement:
+        _confinement.append(confine.probe())
+    return _confinement[0]
 
 
 class _OutputDrain(threading.Thread):
@@ -264,9 +340,11 @@ class Zygote:
 
     def _start(self):
         ours, theirs = socket.socketpair()
+        site_dirs = _site_dirs()
+        config = {"mode": confinement()[0], "site_dirs": site_dirs, "hidden": hidden_paths(site_dirs)}
         self.process = subprocess.Popen(
             [sys.executable, "-I", "-S", str(self.code_dir / "inside.py"), str(theirs.fileno()),
-             *_site_dirs()],
+             json.dumps(config)],
             pass_fds=[theirs.fileno()], cwd=self.home, env=self._environment(),
             stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         theirs.close()
