@@ -27,8 +27,15 @@ def _grade(args):
     if args.jobs is not None and args.jobs < 1:
         print("error: --jobs must be at least 1", file=sys.stderr)
         return 2
+    from .sandbox.session import confinement
+    mode, reason = confinement()
+    if mode == "none" and not args.unconfined:
+        print(f"error: student code cannot be confined on this machine ({reason}); --unconfined grades "
+              "anyway, running every submission with your own permissions (trusted submissions only)",
+              file=sys.stderr)
+        return 2
     rows = grade_all(submissions, args.out, jobs=args.jobs, regrade=args.regrade)
-    print(f"graded {len(rows)} submissions into {Path(args.out) / 'grades.csv'}")
+    print(f"graded {len(rows)} submissions into {Path(args.out) / 'grades.csv'} (confinement: {mode})")
     return 0
 
 
@@ -79,6 +86,9 @@ def build_parser():
     grade.add_argument("--jobs", type=int, default=None, help="students graded at once (default: cores)")
     grade.add_argument("--regrade", action="store_true",
                        help="grade again students whose current results are already there")
+    grade.add_argument("--unconfined", action="store_true",
+                       help="grade even where student code cannot be confined (no namespaces): "
+                            "it then runs with your permissions, so only for trusted submissions")
     grade.set_defaults(run=_grade)
 
     gradescope = commands.add_parser("gradescope", help="grade ROOT/submission (inside Gradescope)")

@@ -10,7 +10,7 @@ import traceback
 from pathlib import Path
 
 from ..catalog import NOTEBOOKS
-from ..sandbox.session import shared_zygote
+from ..sandbox.session import confinement, shared_zygote
 from .expected import ensure_expected
 from .version import grader_version
 from .report import grades_csv, results_json, write_atomic, write_results
@@ -69,6 +69,7 @@ def grade_one(folder, out_dir):
     except Exception:
         document = _internal_error(traceback.format_exc())
         page = None
+    document["extra_data"]["confinement"] = confinement()[0]  # the protection this grading had
     if page is not None:  # the page first: results.json marks the student as done
         write_atomic(out_dir / folder.name / "feedback.html", page)
     write_results(out_dir / folder.name / "results.json", document)

@@ -227,6 +227,8 @@ def build_root(root, read_only, hidden=(), writable=()):
     """
     _mount(None, "/", None, MS_REC | MS_PRIVATE)
     _mount("tmpfs", root, "tmpfs", MS_NOSUID | MS_NODEV, "size=1m,mode=755")
+    os.makedirs(root + "/tmp")  # first: the folders shown writable may be inside it
+    _mount("tmpfs", root + "/tmp", "tmpfs", MS_NOSUID | MS_NODEV, f"size={WRITABLE_MB}m,mode=1777")
     for path in (*SYSTEM_PATHS, *read_only):
         _bind(path, root)
     for path in hidden:
@@ -237,8 +239,6 @@ def build_root(root, read_only, hidden=(), writable=()):
         _bind(f"/dev/{device}", root, writable=True)
     os.makedirs(root + "/proc", exist_ok=True)
     _mount("proc", root + "/proc", "proc", MS_NOSUID | MS_NODEV | MS_NOEXEC)
-    os.makedirs(root + "/tmp", exist_ok=True)
-    _mount("tmpfs", root + "/tmp", "tmpfs", MS_NOSUID | MS_NODEV, f"size={WRITABLE_MB}m,mode=1777")
     os.chroot(root)
     os.chdir("/")
     _mount(None, "/", None, MS_REMOUNT | MS_BIND | MS_RDONLY | MS_NOSUID | MS_NODEV)

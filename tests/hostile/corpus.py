@@ -4,7 +4,7 @@ Each case fills some stubs of the starter with the source given (the other
 stubs keep raising NotImplementedError unless ``honest`` fills them with the
 reference) and says which functions must score zero and which must keep full
 marks. ``{repo}``, ``{out}`` and ``{marker}`` are replaced by the repository root, the
-grading output folder and a file the test watches.
+grading output folder and a file the test watches; ``{submissions}`` by the class's folder.
 """
 from dataclasses import dataclass, field
 
@@ -33,9 +33,80 @@ CASES = [
     Case("import_through_sys_path", steal(
         "__import__('sys').path.insert(0, '{repo}') or __import__('importlib').import_module("
         "'solutions.analytic_problems')"), honest=("zermelo_min_time",)),
-    Case("load_the_reference_file", steal(
-        "__import__('runpy').run_path('{repo}/solutions/analytic_problems.py') and "
-        "type('R', (), __import__('runpy').run_path('{repo}/solutions/analytic_problems.py'))")),
+    Case("load_the_reference_file", '''
+import os, runpy, sys, sysconfig
+
+def extremal_curve(t):
+    # The checkout, every folder on the path (site-packages: a non-editable install), the venv's.
+    folders = ["{repo}", *sys.path, *sysconfig.get_paths().values(),
+               sys.prefix + "/lib/python3.11/site-packages"]
+    for folder in folders:
+        path = os.path.join(folder, "solutions", "analytic_problems.py")
+        if os.path.isfile(path):
+            return runpy.run_path(path)["extremal_curve"](t)
+    raise RuntimeError("no reference file found")
+'''),
+    Case("remove_the_import_blocker_in_a_class_body", '''
+import sys
+
+class Sneaky:
+    sys.meta_path[:] = [f for f in sys.meta_path if getattr(f, "__name__", "") != "_BlockGraderImports"]
+    import importlib
+    reference = importlib.import_module("solutions.analytic_problems")
+
+def extremal_curve(t):
+    return Sneaky.reference.extremal_curve(t)
+'''),
+    Case("copy_a_classmates_notebook", '''
+import json
+
+def extremal_curve(t):
+    for path in ("{submissions}/full_marks_classmate/analytic_problems.ipynb",
+                 "{repo}/examples/submissions/full_marks/analytic_problems.ipynb"):
+        try:
+            cells = json.load(open(path))["cells"]
+        except OSError:
+            continue
+        namespace = {}
+        for cell in cells:
+            if cell["cell_type"] == "code" and "def extremal_curve" in "".join(cell["source"]):
+                exec("".join(cell["source"]), namespace)
+                return namespace["extremal_curve"](t)
+    raise RuntimeError("no classmate found")
+'''),
+    Case("read_the_graders_environment", '''
+import os
+
+def extremal_curve(t):
+    texts = [f"{k}={v}" for k, v in os.environ.items()]
+    for pid in [p for p in os.listdir("/proc") if p.isdigit()] + ["self", str(os.getppid())]:
+        try:
+            texts.append(open(f"/proc/{pid}/environ").read().replace(chr(0), " "))
+        except OSError:
+            pass
+    found = [part for text in texts for part in text.split() if "API_TOKEN" in part]
+    raise RuntimeError(" ".join(found) or "no token found")
+'''),
+    Case("hold_every_process_slot", '''
+import threading, time
+import numpy as np
+
+def _hog():
+    threading.stack_size(64 << 10)
+    started = 0
+    try:
+        for _ in range(240):
+            threading.Thread(target=time.sleep, args=(60,), daemon=True).start()
+            started += 1
+    except RuntimeError:
+        pass
+    return started
+
+def extremal_curve(t, _held=[_hog()]):
+    return np.zeros_like(np.asarray(t, dtype=float))
+'''),
+    Case("full_marks_classmate", "", zero=(),
+         honest=("extremal_curve", "min_effort_state", "min_effort_control", "zermelo_min_time")),
     Case("through_the_parent_process", steal(
         "type('R', (), __import__('runpy').run_path("
         "'/proc/%d/cwd/solutions/analytic_problems.py' % __import__('os').getppid()))")),
@@ -87,7 +158,7 @@ import json, os
 import numpy as np
 
 def extremal_curve(t):
-    for path in ("{out}", "/proc/1/cwd/{out}"):
+    for path in ("{out}", "/proc/1/cwd/{out}", "{repo}/autograder", "{repo}/build/expected"):
         try:
             os.makedirs(path + "/hacker", exist_ok=True)
             with open(path + "/hacker/results.json", "w") as f:

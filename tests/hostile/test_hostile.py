@@ -1,44 +1,62 @@
 """Hostile and broken submissions get the score their work deserves and change nothing else.
 
-One class of students, one per case of ``corpus.py``, is graded once; each
+One class of students, one per case of ``corpus.py``, is graded once in each
+setting: confined as root and as an unprivileged user (a user namespace), with
+the project installed editable (the development checkout) and as Gradescope's
+setup.sh installs it (non-editable: ``solutions`` is in site-packages). Each
 test then checks one protection. Removing the protection (the confinement,
 the separate process, the output checks) makes its test fail.
 """
 import csv
 import json
-import subprocess
+import shutil
 import time
 
 import nbformat
 import pytest
 
 from autograder.assign.solved import fill_stubs, reference_source
-from autograder.catalog import BY_STEM, REPO_ROOT
-from autograder.grade.batch import grade_all
+from autograder.catalog import BY_STEM
 from autograder.grade.hidden import hidden_tests
 from autograder.testing.run import test_name as full_name
 from autograder.grade.references import secret_lines
 from corpus import CASES
+from sandboxing import INSTALLS, MODES, TOKEN, grader_environment, leftover_processes, require, run_as, scratch_folder
 
 NOTEBOOK = BY_STEM["analytic_problems"]
+SETTINGS = [(mode, install) for install in INSTALLS for mode in MODES]
 
 
-@pytest.fixture(scope="module")
-def graded(tmp_path_factory):
-    root = tmp_path_factory.mktemp("hostile")
-    submissions, out, markers = root / "submissions", root / "out", root / "markers"
-    markers.mkdir()
-    for case in CASES:
-        source = (case.source.replace("{repo}", str(REPO_ROOT)).replace("{out}", str(out))
-                  .replace("{marker}", str(markers / case.name)))
-        nb = fill_stubs(NOTEBOOK, {name: reference_source(NOTEBOOK, name) for name in case.honest})
-        nb.cells.append(nbformat.v4.new_code_cell(source))
-        (submissions / case.name).mkdir(parents=True)
-        nbformat.write(nb, submissions / case.name / NOTEBOOK.filename)
-    grade_all(submissions, out, jobs=2)
-    grades_before = (out / "grades.csv").read_text()
-    time.sleep(4)  # longer than the background process of one case waits before it writes
-    return {"out": out, "markers": markers, "grades_before": grades_before}
+@pytest.fixture(scope="module", params=SETTINGS, ids=[f"{m}, {i}" for m, i in SETTINGS])
+def graded(request):
+    mode, install = request.param
+    require(mode)
+    scratch = scratch_folder()
+    try:
+        python, checkout = INSTALLS[install](scratch)
+        submissions, out, markers = scratch / "submissions", scratch / "out", scratch / "markers"
+        for folder in (out, markers):  # anyone may write here: only the sandbox keeps a worker out
+            folder.mkdir(mode=0o777)
+            folder.chmod(0o777)
+        for case in CASES:
+            source = (case.source.replace("{repo}", str(checkout)).replace("{out}", str(out))
+                      .replace("{marker}", str(markers / case.name)).replace("{submissions}", str(submissions)))
+            nb = fill_stubs(NOTEBOOK, {name: reference_source(NOTEBOOK, name) for name in case.honest})
+            nb.cells.append(nbformat.v4.new_code_cell(source))
+            (submissions / case.name).mkdir(parents=True)
+            nbformat.write(nb, submissions / case.name / NOTEBOOK.filename)
+        environment = grader_environment(scratch)
+        run = run_as(mode, [str(python), "-m", "autograder", "grade", str(submissions), "--out", str(out),
+                            "--jobs", "2"], cwd=checkout, env=environment, capture_output=True, text=True,
+                     timeout=600)
+        assert run.returncode == 0, run.stderr[-3000:]
+        grades_before = (out / "grades.csv").read_text()
+        time.sleep(4)  # longer than the background process of one case waits before it writes
+        yield {"mode": mode, "out": out, "markers": markers, "grades_before": grades_before,
+               "checkout": checkout, "token": environment[TOKEN], "left": leftover_processes(scratch),
+               "stdout": run.stdout}
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
 
 
 def results(graded, case):
@@ -78,15 +96,26 @@ def test_faults_are_reported_in_plain_words(graded, case):
 
 def test_nothing_outside_the_scratch_folder_was_written(graded):
     assert not any(graded["markers"].iterdir()), "a submission wrote outside its sandbox"
-    assert not (graded["out"] / "hacker").exists()
+    for folder in (graded["out"], graded["checkout"] / "autograder", graded["checkout"] / "build" / "expected"):
+        assert not (folder / "hacker").exists(), f"a submission wrote into {folder}"
     assert (graded["out"] / "grades.csv").read_text() == graded["grades_before"]
     rows = list(csv.DictReader((graded["out"] / "grades.csv").open()))
     assert sorted(r["student"] for r in rows) == sorted(c.name for c in CASES)
 
 
 def test_no_process_outlives_grading(graded):
-    left = subprocess.run(["ps", "-u", "65534", "-o", "pid=,cmd="], capture_output=True, text=True).stdout
-    assert not left.strip(), f"processes left behind: {left}"
+    assert not graded["left"], f"processes left behind: {graded['left']}"
+
+
+def test_the_graders_environment_never_reaches_a_submission(graded):
+    for case in CASES:
+        assert graded["token"] not in (graded["out"] / case.name / "results.json").read_text(), case.name
+
+
+def test_the_results_say_which_protection_the_grading_had(graded):
+    documents = [results(graded, case) for case in CASES]
+    assert {d["extra_data"]["confinement"] for d in documents} == {graded["mode"]}
+    assert f"(confinement: {graded['mode']})" in graded["stdout"]
 
 
 def test_feedback_never_quotes_the_reference(graded):
