@@ -48,6 +48,8 @@ UID_BASE = 1_500_000_000
 UID_SPAN = 1 << 22
 #: Size of a worker's writable /tmp (its work folder), in MB.
 WRITABLE_MB = 256
+#: Size of a submission's JAX compilation cache, in MB: a whole submission fills 0.7 MB.
+CACHE_MB = 64
 
 SYSTEM_PATHS = ("/usr", "/lib", "/lib64", "/lib32", "/bin", "/sbin", "/etc")
 DEVICES = ("null", "zero", "urandom", "random")
@@ -74,8 +76,34 @@ def _write(path, text):
         handle.write(text)
 
 
+def _own_user_namespace(flags):
+    """Unshare ``flags`` under a new user namespace in which this process's uid (and gid) is 0."""
+    uid, gid = os.geteuid(), os.getegid()
+    _check(_libc.unshare(CLONE_NEWUSER | flags), "unshare(CLONE_NEWUSER)")
+    _write("/proc/self/setgroups", "deny")
+    _write("/proc/self/uid_map", f"0 {uid} 1")
+    _write("/proc/self/gid_map", f"0 {gid} 1")
+
+
+def enter_zygote(mode):
+    """Give the zygote a mount namespace of its own (under a user namespace without root): the
+    compilation caches of the submissions are mounted there, and every keeper starts from it.
+
+    Parameters
+    ----------
+    mode : str
+        ``ROOT`` or ``USER_NAMESPACE``.
+    """
+    if mode == ROOT:
+        _check(_libc.unshare(CLONE_NEWNS), "unshare")
+    else:
+        _own_user_namespace(CLONE_NEWNS)
+    _mount(None, "/", None, MS_REC | MS_PRIVATE)
+
+
 def enter(mode):
-    """Enter the worker's namespaces (the keeper calls this; its next child is the worker).
+    """Enter the worker's namespaces (a keeper, child of the zygote, calls this; its next child is
+    the worker, PID 1 of the new PID namespace).
 
     Parameters
     ----------
@@ -96,18 +124,44 @@ def enter(mode):
         _check(_libc.unshare(NAMESPACES), "unshare")
         ident = UID_BASE + os.getpid() % UID_SPAN
         return ident, ident
-    uid, gid = os.geteuid(), os.getegid()
-    _check(_libc.unshare(CLONE_NEWUSER | NAMESPACES), "unshare(CLONE_NEWUSER)")
-    _write("/proc/self/setgroups", "deny")
-    _write("/proc/self/uid_map", f"0 {uid} 1")
-    _write("/proc/self/gid_map", f"0 {gid} 1")
+    # A user namespace per worker: the kernel counts RLIMIT_NPROC per user namespace.
+    _own_user_namespace(NAMESPACES)
     return 0, 0
 
 
+def keep_cache(folder, seed, size_mb=CACHE_MB):
+    """Make ``folder`` a tmpfs of ``size_mb`` holding a copy of ``seed``, unless it is one already.
+
+    Called by a keeper in the zygote's mount namespace: the cache outlives the worker
+    (the next workers of the submission find it) and never reaches the disk.
+
+    Parameters
+    ----------
+    folder : str
+    seed : str or None
+        A folder of compiled programs to start from.
+    """
+    if os.path.ismount(folder):
+        return
+    os.makedirs(folder, exist_ok=True)
+    _mount("tmpfs", folder, "tmpfs", MS_NOSUID | MS_NODEV | MS_NOEXEC, f"size={size_mb}m,mode=755")
+    if seed and os.path.isdir(seed):
+        import shutil
+        shutil.copytree(seed, folder, dirs_exist_ok=True)
+
+
+def drop_cache(folder):
+    """Unmount a submission's cache (the zygote calls this when the submission is graded)."""
+    if os.path.ismount(folder):
+        _check(_libc.umount2(folder.encode(), 2), "umount")  # MNT_DETACH
+        os.rmdir(folder)
+
+
 def _trial(mode):
-    """In a child process: enter ``mode``, mount a tmpfs and take the worker's identity."""
+    """In a child process: enter the zygote's and a worker's namespaces, mount a tmpfs and take
+    the worker's identity."""
+    enter_zygote(mode)
     uid, gid = enter(mode)
-    _mount(None, "/", None, MS_REC | MS_PRIVATE)
     _mount("tmpfs", "/tmp", "tmpfs", MS_NOSUID | MS_NODEV, "size=1m")  # in the child's own mount namespace
     os.setgid(gid)
     os.setuid(uid)

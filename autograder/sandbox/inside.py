@@ -184,7 +184,10 @@ def _child(payload_fd, results_fd, output_fd, control, config):
         stream = os.fdopen(payload_fd, "rb")
         setup = json.loads(stream.readline())
         confine.prefer_as_oom_victim()  # the keeper and the worker: never the grader
-        identity = None if config["mode"] == confine.NONE else confine.enter(config["mode"])
+        identity = None
+        if config["mode"] != confine.NONE:
+            confine.keep_cache(setup["jax_cache"], setup.get("seed"))  # in the zygote's mount namespace
+            identity = confine.enter(config["mode"])
         go_r, go_w = os.pipe()
         pid = os.fork()
         if pid == 0:
@@ -250,6 +253,8 @@ def _worker(setup, stream, results_fd, config, identity):
 def main():
     control = socket.socket(fileno=int(sys.argv[1]))
     config = json.loads(sys.argv[2])
+    if config["mode"] != confine.NONE:
+        confine.enter_zygote(config["mode"])  # single-threaded still, as a new user namespace needs
     sys.path.extend(config["site_dirs"])
     sys.meta_path.insert(0, _BlockGraderImports)
     _preload()
@@ -263,6 +268,13 @@ def main():
             return
         if not message:
             return
+        if message.startswith(b"forget "):  # a submission is graded: its compilation cache goes
+            try:
+                confine.drop_cache(message[7:].decode())
+            except OSError:
+                pass
+            control.sendall(b"forgotten\n")
+            continue
         pid = os.fork()
         if pid == 0:
             _child(*fds, control, config)

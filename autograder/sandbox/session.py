@@ -123,7 +123,9 @@ def hidden_paths(site_dirs):
     """
     base = sysconfig.get_paths(vars={"base": sys.base_prefix, "platbase": sys.base_prefix})
     folders = sorted({*site_dirs, base["purelib"], base["platlib"], *site.getsitepackages()})
-    hidden = {str(REPO_ROOT / name) for name in (*PACKAGES, *CHECKOUT)}
+    # A checkout's packages, build and notebooks (when the grader runs from site-packages, its packages only).
+    inside = any(REPO_ROOT == Path(folder).resolve() for folder in folders)
+    hidden = {str(REPO_ROOT / name) for name in (*PACKAGES, *(() if inside else CHECKOUT))}
     for folder in folders:
         try:
             names = os.listdir(folder)
@@ -329,6 +331,7 @@ class Zygote:
         shutil.copy2(CH02 / "utils.py", self.code_dir / "utils.py")
         self.process = self.control = None
         self.ready = False
+        self.mode = confinement()[0]
         self._start()
 
     def _environment(self):
@@ -341,7 +344,7 @@ class Zygote:
     def _start(self):
         ours, theirs = socket.socketpair()
         site_dirs = _site_dirs()
-        config = {"mode": confinement()[0], "site_dirs": site_dirs, "hidden": hidden_paths(site_dirs)}
+        config = {"mode": self.mode, "site_dirs": site_dirs, "hidden": hidden_paths(site_dirs)}
         self.process = subprocess.Popen(
             [sys.executable, "-I", "-S", str(self.code_dir / "inside.py"), str(theirs.fileno()),
              json.dumps(config)],
@@ -386,6 +389,21 @@ class Zygote:
                 os.close(fd)
             return pid, payload_w, results_r, output_r
         raise RuntimeError("the sandbox could not start a worker")
+
+    def cache_folder(self, name):
+        """Where the compilation cache ``name`` of a submission is, for its workers: confined, a
+        tmpfs in the zygote's mount namespace (the first worker makes it); else None."""
+        return None if self.mode == confine.NONE else self.home / "caches" / name
+
+    def forget(self, folder):
+        """Drop a compilation cache that :meth:`cache_folder` gave (gone anyway if the zygote died)."""
+        if self.process is None or self.process.poll() is not None or not self.ready:
+            return
+        try:
+            self.control.sendall(b"forget " + str(folder).encode())
+            self._readline()
+        except (OSError, EOFError):
+            self.close()
 
     def close(self):
         """Stop the zygote process (a later fork starts another)."""
@@ -439,11 +457,11 @@ class Sandbox:
         self.memory_mb = memory_mb
         self.zygote = shared_zygote()
         self.scratch = Path(tempfile.mkdtemp(prefix="ch02-grading-"))
-        self.jax_cache = self.scratch / "jax-cache"
-        if seed_cache is not None and Path(seed_cache).is_dir():
-            shutil.copytree(seed_cache, self.jax_cache)
-        else:
-            self.jax_cache.mkdir()
+        self.seed = str(seed_cache) if seed_cache is not None and Path(seed_cache).is_dir() else None
+        self.jax_cache = self.zygote.cache_folder(self.scratch.name)
+        if self.jax_cache is None:  # unconfined: on the disk, in the scratch folder
+            self.jax_cache = self.scratch / "jax-cache"
+            shutil.copytree(self.seed, self.jax_cache) if self.seed else self.jax_cache.mkdir()
         self.runs = 0
 
     # -- batches ------------------------------------------------------------
@@ -509,6 +527,7 @@ class Sandbox:
         workdir.mkdir()
         writer = _Writer(payload_w)
         writer.send({"student": student, "workdir": str(workdir), "jax_cache": str(self.jax_cache),
+                     "seed": self.seed,  # copied into the cache by its first worker
                      # Address space, a backstop: JAX reserves far more than it touches.
                      "memory_mb": 4 * self.memory_mb})
         drain = _OutputDrain(output_r)
@@ -563,7 +582,9 @@ class Sandbox:
                 result.output += output
 
     def cleanup(self):
-        """Remove the scratch folder (the shared zygote lives on)."""
+        """Remove the scratch folder and the compilation cache (the shared zygote lives on)."""
+        if self.zygote.mode != confine.NONE:
+            self.zygote.forget(self.jax_cache)
         shutil.rmtree(self.scratch, ignore_errors=True)
 
     def __enter__(self):

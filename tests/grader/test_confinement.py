@@ -133,6 +133,7 @@ def look(paths):
         "read": {p: _read(p) for p in paths["read"]},
         "create": {p: _create(p) for p in ["/", "/usr", "/etc", *site, *paths["create"]]},
         "cache": _create(paths["cache"]),
+        "cache_mb": os.statvfs(paths["cache"]).f_blocks * os.statvfs(paths["cache"]).f_frsize / 2**20,
         "remount": {p: _mount(p, MS_REMOUNT | MS_BIND) for p in ["/", "/usr", *site]},
         "nested": _nested(paths["hidden"]),
         "network": _error(lambda: socket.create_connection(("1.1.1.1", 53), timeout=3)),
@@ -142,7 +143,7 @@ def look(paths):
 '''
 
 GRADER = r'''
-import json, sys
+import json, os, sys
 from autograder.sandbox import wire
 from autograder.sandbox.session import Sandbox, confinement, hidden_paths, _site_dirs
 
@@ -152,9 +153,10 @@ with Sandbox() as sandbox:
     paths["hidden"] = [p for p in hidden_paths(_site_dirs()) if p.endswith(".dist-info")][0]
     batch = sandbox.run([{"cell": 0, "line": 1, "names": ["look"], "source": sys.argv[2]}],
                         [{"calls": [{"function": "look", "args": [wire.encode(paths)]}], "timeout": 60}])
+    on_disk = sorted(os.listdir(sandbox.jax_cache))
 call = batch.cases[0][0]
 print(json.dumps({"status": call.status, "message": call.message, "seen": call.value,
-                  "mode": confinement()[0], "grader_oom_score_adj": open("/proc/self/oom_score_adj").read()}))
+                  "mode": confinement()[0], "cache_on_disk": on_disk, "grader_oom_score_adj": open("/proc/self/oom_score_adj").read()}))
 '''
 
 
@@ -236,6 +238,11 @@ def test_nothing_is_writable_but_the_work_folder_and_the_cache(view):
     assert view["seen"]["cache"] == "done"
 
 
+def test_the_compilation_cache_is_a_bounded_tmpfs_that_never_reaches_the_disk(view):
+    assert view["seen"]["cache_mb"] == confine.CACHE_MB
+    assert view["cache_on_disk"] == []  # the worker wrote a file there, and jax its programs
+
+
 def test_the_root_cannot_be_remounted_writable_nor_the_view_undone(view):
     assert set(view["seen"]["remount"].values()) == {"EPERM"}, view["seen"]["remount"]
     nested = view["seen"]["nested"]
@@ -271,3 +278,64 @@ def test_grading_refuses_to_run_unconfined_unless_told(tmp_path):
     assert document["extra_data"]["confinement"] == confine.NONE
     assert "(confinement: none)" in allowed.stdout
 
+
+
+HOG = '''
+import threading, time
+
+def _hold():
+    threading.stack_size(64 << 10)
+    try:
+        for _ in range(250):
+            threading.Thread(target=time.sleep, args=(120,), daemon=True).start()
+    except RuntimeError:  # this worker's process limit
+        pass
+    return threading.active_count()
+
+def _slow(*args):
+    time.sleep(3)
+    raise RuntimeError(f"holding {threading.active_count()} threads")
+
+def extremal_curve(t, _held=[_hold()]):
+    return _slow()
+
+min_effort_state = min_effort_control = zermelo_min_time = extremal_curve
+'''
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_a_student_holding_every_process_slot_costs_classmates_nothing(mode):
+    """Beside a worker that holds about 250 threads for the whole time, two classmates graded
+    at the same time (--jobs 2) start JAX's threads and keep full marks on the unicycle."""
+    from autograder.assign.solved import fill_stubs
+    from autograder.catalog import BY_STEM
+    import nbformat
+
+    require(mode)
+    scratch = scratch_folder()
+    try:
+        python, checkout = editable()
+        submissions, out = scratch / "submissions", scratch / "out"
+        hog = fill_stubs(BY_STEM["analytic_problems"], {})
+        hog.cells.append(nbformat.v4.new_code_cell(HOG))
+        (submissions / "a_hog").mkdir(parents=True)
+        nbformat.write(hog, submissions / "a_hog" / "analytic_problems.ipynb")
+        classmates = ("b_classmate", "c_classmate")
+        for name in classmates:
+            (submissions / name).mkdir()
+            shutil.copy(EXAMPLES / "full_marks" / "unicycle_optimal_control.ipynb", submissions / name)
+        run = run_as(mode, [python, "-m", "autograder", "grade", str(submissions), "--out", str(out),
+                            "--jobs", "2"], cwd=checkout, env=grader_environment(scratch),
+                     capture_output=True, text=True, timeout=600)
+        assert run.returncode == 0, run.stderr[-3000:]
+        documents = {s: json.loads((out / s / "results.json").read_text()) for s in ("a_hog", *classmates)}
+        held = [int(t["output"].split("holding ")[1].split()[0]) for t in documents["a_hog"]["tests"]
+                if "holding " in t["output"]]
+        assert held and min(held) >= 200  # the hog did hold the threads, in every call
+        # ... while both classmates were graded (they started with it, one after the other)
+        assert documents["a_hog"]["execution_time"] > sum(documents[s]["execution_time"] for s in classmates)
+        for name in classmates:
+            unicycle = documents[name]["extra_data"]["notebooks"]["unicycle_optimal_control"]
+            assert unicycle["score"] == unicycle["max_score"] > 0, name
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
