@@ -6,24 +6,27 @@ out which confinement this machine allows (:func:`probe`).
 Three modes:
 
 ``root``
-    The keeper (the worker's parent) enters new mount, PID, network and IPC
-    namespaces; the worker, PID 1 of the new PID namespace, builds a root
-    directory that holds only what Python needs, read-only, and a writable
-    size-limited /tmp, then becomes a uid of its own (``UID_BASE`` plus the
-    keeper's pid: concurrent workers never share one, so the per-user process
-    limit is per student).
+    The zygote has a mount namespace of its own; each keeper (a worker's parent,
+    forked from the zygote) enters new mount, PID, network and IPC namespaces;
+    the worker, PID 1 of the new PID namespace, builds a root directory that
+    holds only what Python needs, read-only, and a writable size-limited /tmp,
+    then becomes a uid of its own (``UID_BASE`` plus the keeper's pid:
+    concurrent workers never share one, so the per-user process limit is per
+    student) without any capability.
 ``user namespace``
-    Without root, where Linux allows it: the same namespaces under a new user
-    namespace in which the grader's uid is 0. The worker builds the same root,
-    then gives up every capability, for good, before student code runs (uid 0
-    of a user namespace owns the mounts it made; without capabilities it can
-    change none of them).
+    Without root, where Linux allows it: the zygote's mount namespace under a
+    user namespace in which the grader's uid is 0, and each keeper's under one
+    more (the kernel counts the process limit per user namespace). The worker
+    builds the same root, then gives up every capability, for good, before
+    student code runs (uid 0 of a user namespace owns the mounts it made;
+    without capabilities it can change none of them).
 ``none``
     No namespaces: only the resource limits. ``python -m autograder grade``
     refuses to run in this mode unless told ``--unconfined``.
 
 In both confined modes, when the worker ends every process it started ends
-with it (it is PID 1 of its namespace).
+with it (it is PID 1 of its namespace), and a submission's JAX compilation cache
+is a tmpfs in the zygote's mount namespace, kept from one worker to the next.
 """
 import ctypes
 import os

@@ -245,8 +245,8 @@ def test_the_compilation_cache_is_a_bounded_tmpfs_that_never_reaches_the_disk(vi
 
 def test_the_root_cannot_be_remounted_writable_nor_the_view_undone(view):
     assert set(view["seen"]["remount"].values()) == {"EPERM"}, view["seen"]["remount"]
-    nested = view["seen"]["nested"]
-    assert nested.get("umount hidden", "refused") == "refused" and nested.get("remount /usr", "EPERM") == "EPERM"
+    # No user namespace of its own either (capabilities there): the kernel refuses one to a chrooted process.
+    assert view["seen"]["nested"] == {"unshare": "EPERM"}
 
 
 def test_there_is_no_network(view):
