@@ -131,12 +131,14 @@ def hidden_paths(site_dirs):
             names = os.listdir(folder)
         except OSError:
             continue
-        hidden.update(os.path.join(folder, n) for n in names if _is_project(folder, n))
-        for dist in importlib.metadata.distributions(path=[folder]):
-            if (dist.metadata["Name"] or "").lower().replace("-", "_") == PROJECT:
+        ours = [n for n in names if _is_project(folder, n)]
+        hidden.update(os.path.join(folder, n) for n in ours)
+        for name in ours:
+            if name.endswith((".dist-info", ".egg-info")):  # what the install put there, from its RECORD
+                files = importlib.metadata.PathDistribution(Path(folder) / name).files or ()
                 # A top-level entry, or (in the __pycache__ every module shares) the file itself.
                 hidden.update(os.path.join(folder, *f.parts[:2 if f.parts[0] == "__pycache__" else 1])
-                              for f in dist.files or () if f.parts[0] != "..")
+                              for f in files if f.parts[0] != "..")
     return sorted(hidden)
 
 
