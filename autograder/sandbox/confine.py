@@ -334,6 +334,43 @@ def drop_privileges(uid, gid):
     _check(_libc.prctl(PR_SET_NO_NEW_PRIVS, 1, 0, 0, 0), "no new privileges")
 
 
+class _Instruction(ctypes.Structure):
+    _fields_ = [("code", ctypes.c_uint16), ("jt", ctypes.c_uint8), ("jf", ctypes.c_uint8), ("k", ctypes.c_uint32)]
+
+
+class _Program(ctypes.Structure):
+    _fields_ = [("len", ctypes.c_ushort), ("filter", ctypes.POINTER(_Instruction))]
+
+
+#: Per machine: the audit architecture and the number of setsid(2).
+SETSID = {"x86_64": (0xC000003E, 112), "aarch64": (0xC00000B7, 157)}
+PR_SET_SECCOMP, SECCOMP_MODE_FILTER, SECCOMP_RET_ALLOW, SECCOMP_RET_ERRNO = 22, 2, 0x7FFF0000, 0x00050000
+
+
+def stay_in_session():
+    """Refuse setsid(2) to this process and its children (a seccomp filter; needs no_new_privs).
+
+    The kernel's scheduler divides the CPU between sessions first (autogroups,
+    where enabled): the keeper starts a session per worker, so a student's busy
+    processes share that one's time instead of taking a share each from
+    classmates graded at the same time.
+    """
+    arch, number = SETSID.get(os.uname().machine, (None, None))
+    if arch is None:
+        return
+    load, equal, at_least, ret = 0x20, 0x15, 0x35, 0x06
+    program = (_Instruction * 7)(
+        (load, 0, 0, 4),                    # the architecture
+        (equal, 0, 4, arch),                # another one: allow (its numbers differ)
+        (load, 0, 0, 0),                    # the system call's number
+        (at_least, 1, 0, 0x40000000),       # x32's numbers: refuse
+        (equal, 0, 1, number),
+        (ret, 0, 0, SECCOMP_RET_ERRNO | 1),  # EPERM
+        (ret, 0, 0, SECCOMP_RET_ALLOW))
+    fprog = _Program(len(program), program)
+    _check(_libc.prctl(PR_SET_SECCOMP, SECCOMP_MODE_FILTER, ctypes.byref(fprog), 0, 0), "seccomp")
+
+
 def prefer_as_oom_victim():
     """Under memory pressure the kernel's OOM killer takes this process (and its children) first."""
     _write("/proc/self/oom_score_adj", "1000")

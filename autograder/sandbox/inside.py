@@ -243,6 +243,7 @@ def _worker(setup, stream, results_fd, config, identity):
         confine.set_limits(setup["memory_mb"], confined=identity is not None)
         if identity is not None:
             confine.drop_privileges(*identity)
+            confine.stay_in_session()
         sys.stdout = io.TextIOWrapper(os.fdopen(1, "wb", buffering=0), write_through=True)
         sys.stderr = sys.stdout
         _run_child(setup, stream, results_fd)

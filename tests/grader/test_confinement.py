@@ -138,7 +138,7 @@ def look(paths):
         "nested": _nested(paths["hidden"]),
         "network": _error(lambda: socket.create_connection(("1.1.1.1", 53), timeout=3)),
         "interfaces": sorted(line.split(":")[0].strip() for line in list(open("/proc/net/dev"))[2:]),
-        "tmp_mb": _tmp_mb(), "threads": _threads(),
+        "tmp_mb": _tmp_mb(), "threads": _threads(), "setsid": _error(os.setsid),
     })
 '''
 
@@ -255,6 +255,11 @@ def test_there_is_no_network(view):
 
 def test_the_work_folder_is_a_tmpfs_of_bounded_size(view):
     assert confine.WRITABLE_MB - 8 <= view["seen"]["tmp_mb"] <= confine.WRITABLE_MB
+
+
+def test_a_worker_cannot_leave_its_session(view):
+    """The scheduler shares the CPU between sessions (autogroups) before the processes in them."""
+    assert view["seen"]["setsid"] == "EPERM"
 
 
 def test_a_worker_starts_a_bounded_number_of_threads(view):
