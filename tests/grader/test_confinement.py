@@ -6,11 +6,14 @@ worker sees and what it can do; each test checks one protection.
 """
 import json
 import shutil
+import subprocess
 import sys
 
+import nbformat
 import pytest
 
-from autograder.catalog import REPO_ROOT
+from autograder.assign.solved import fill_stubs
+from autograder.catalog import BY_STEM, REPO_ROOT
 from autograder.sandbox import confine
 from sandboxing import MODES, TOKEN, editable, grader_environment, require, run_as, scratch_folder
 
@@ -272,12 +275,12 @@ def test_grading_refuses_to_run_unconfined_unless_told(tmp_path):
                    confine.DISABLE_VARIABLE: "1"}
     command = [sys.executable, "-m", "autograder", "grade", str(tmp_path / "submissions"),
                "--out", str(tmp_path / "out")]
-    refused = run_as(confine.ROOT, command, cwd=REPO_ROOT, env=environment, capture_output=True, text=True)
+    refused = subprocess.run(command, cwd=REPO_ROOT, env=environment, capture_output=True, text=True)
     assert refused.returncode == 2 and not (tmp_path / "out").exists()
     [line] = refused.stderr.splitlines()
     assert f"{confine.DISABLE_VARIABLE} is set" in line and "--unconfined" in line
-    allowed = run_as(confine.ROOT, [*command, "--unconfined"], cwd=REPO_ROOT, env=environment,
-                     capture_output=True, text=True, timeout=300)
+    allowed = subprocess.run([*command, "--unconfined"], cwd=REPO_ROOT, env=environment,
+                             capture_output=True, text=True, timeout=300)
     assert allowed.returncode == 0, allowed.stderr[-2000:]
     document = json.loads((tmp_path / "out" / "student" / "results.json").read_text())
     assert document["extra_data"]["confinement"] == confine.NONE
@@ -312,10 +315,6 @@ min_effort_state = min_effort_control = zermelo_min_time = extremal_curve
 def test_a_student_holding_every_process_slot_costs_classmates_nothing(mode):
     """Beside a worker that holds about 250 threads for the whole time, two classmates graded
     at the same time (--jobs 2) start JAX's threads and keep full marks on the unicycle."""
-    from autograder.assign.solved import fill_stubs
-    from autograder.catalog import BY_STEM
-    import nbformat
-
     require(mode)
     scratch = scratch_folder()
     try:
