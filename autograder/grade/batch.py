@@ -13,7 +13,7 @@ from pathlib import Path
 
 from ..catalog import NOTEBOOKS
 from ..notebooks.read import NotebookError, read_regular
-from ..sandbox.session import shared_zygote
+from ..sandbox.session import confinement, shared_zygote
 from .expected import ensure_expected
 from .version import grader_version
 from .report import grades_csv, printable, results_json, write_atomic, write_results
@@ -153,6 +153,7 @@ def grade_one(student, out_dir):
     except Exception:
         document = _internal_error(traceback.format_exc(), student.notes)
         page = student_page(student.name, [], [document["output"]])
+    document["extra_data"]["confinement"] = confinement()[0]  # the protection this grading had
     write_atomic(out_dir / "feedback.html", page)  # the page first: results.json marks the student as done
     write_results(out_dir / "results.json", document)
     return student.name, document

@@ -4,12 +4,14 @@ A fault in one case (a time-out, a crash, garbage on the pipe) costs that case
 only: its child is killed and a new one takes the remaining cases.
 """
 import atexit
+import importlib.metadata
 import json
 import os
 import queue
 import select
 import shutil
 import signal
+import site
 import socket
 import subprocess
 import sys
@@ -20,8 +22,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from . import wire
-from ..catalog import CH02
+from . import confine, wire
+from ..catalog import CH02, REPO_ROOT
 
 HERE = Path(__file__).resolve().parent
 MAX_LINE = 64 << 20
@@ -73,9 +75,87 @@ class BatchResult:
     output: str = ""
 
 
+PROJECT = "ch02_open_loop_control"
+PACKAGES = ("solutions", "autograder")
+#: What a checkout holds besides the packages that no worker may read (when a site folder is one).
+CHECKOUT = ("build", "ch02", "tests", "examples")
+PACKAGE_FOLDERS = ("site-packages", "dist-packages")
+
+
 def _site_dirs():
+    """Folders of installed packages the sandbox's Python searches: this interpreter's, and
+    those its .pth files add (a venv that takes its third-party packages from another)."""
     paths = sysconfig.get_paths()
-    return sorted({paths["purelib"], paths["platlib"]})
+    found = [paths["purelib"], paths["platlib"], *(p for p in sys.path if Path(p).name in PACKAGE_FOLDERS)]
+    return sorted({p for p in found if os.path.isdir(p)})
+
+
+def _is_project(folder, name):
+    """Whether the entry ``name`` of a site folder belongs to this project (an editable or a
+    regular install: its packages, metadata, finders and path files)."""
+    stem = name.split(".")[0].split("-")[0]
+    if stem in PACKAGES or name.startswith("__editable__"):
+        return True
+    if name.lower().replace("-", "_").startswith(PROJECT):
+        return True
+    if name.endswith((".pth", ".egg-link")):
+        try:
+            text = (Path(folder) / name).read_text(errors="replace")
+        except OSError:
+            return False
+        return any(mark in text for mark in (str(REPO_ROOT), PROJECT, *(f"/{p}" for p in PACKAGES)))
+    return False
+
+
+def hidden_paths(site_dirs):
+    """Everything of the project in the site folders a worker sees, and in its checkout.
+
+    Parameters
+    ----------
+    site_dirs : list of str
+        The site folders bound into the sandbox.
+
+    Returns
+    -------
+    list of str
+        Files and folders a worker's root must cover, found by name and from the
+        installed distribution's RECORD.
+    """
+    base = sysconfig.get_paths(vars={"base": sys.base_prefix, "platbase": sys.base_prefix})
+    folders = sorted({*site_dirs, base["purelib"], base["platlib"], *site.getsitepackages()})
+    # A checkout's packages, build and notebooks (when the grader runs from site-packages, its packages only).
+    inside = any(REPO_ROOT == Path(folder).resolve() for folder in folders)
+    hidden = {str(REPO_ROOT / name) for name in (*PACKAGES, *(() if inside else CHECKOUT))}
+    for folder in folders:
+        try:
+            names = os.listdir(folder)
+        except OSError:
+            continue
+        ours = [n for n in names if _is_project(folder, n)]
+        hidden.update(os.path.join(folder, n) for n in ours)
+        for name in ours:
+            if name.endswith((".dist-info", ".egg-info")):  # what the install put there, from its RECORD
+                files = importlib.metadata.PathDistribution(Path(folder) / name).files or ()
+                # A top-level entry, or (in the __pycache__ every module shares) the file itself.
+                hidden.update(os.path.join(folder, *f.parts[:2 if f.parts[0] == "__pycache__" else 1])
+                              for f in files if f.parts[0] != "..")
+    return sorted(hidden)
+
+
+_confinement = []
+
+
+def confinement():
+    """The confinement this machine gives workers, found once per process.
+
+    Returns
+    -------
+    tuple of str
+        ``(mode, reason)`` as :func:`autograder.sandbox.confine.probe` gives them.
+    """
+    if not _confinement:
+        _confinement.append(confine.probe())
+    return _confinement[0]
 
 
 class _OutputDrain(threading.Thread):
@@ -253,6 +333,7 @@ class Zygote:
         shutil.copy2(CH02 / "utils.py", self.code_dir / "utils.py")
         self.process = self.control = None
         self.ready = False
+        self.mode = confinement()[0]
         self._start()
 
     def _environment(self):
@@ -264,9 +345,11 @@ class Zygote:
 
     def _start(self):
         ours, theirs = socket.socketpair()
+        site_dirs = _site_dirs()
+        config = {"mode": self.mode, "site_dirs": site_dirs, "hidden": hidden_paths(site_dirs)}
         self.process = subprocess.Popen(
             [sys.executable, "-I", "-S", str(self.code_dir / "inside.py"), str(theirs.fileno()),
-             *_site_dirs()],
+             json.dumps(config)],
             pass_fds=[theirs.fileno()], cwd=self.home, env=self._environment(),
             stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         theirs.close()
@@ -308,6 +391,21 @@ class Zygote:
                 os.close(fd)
             return pid, payload_w, results_r, output_r
         raise RuntimeError("the sandbox could not start a worker")
+
+    def cache_folder(self, name):
+        """Where the compilation cache ``name`` of a submission is, for its workers: confined, a
+        tmpfs in the zygote's mount namespace (the first worker makes it); else None."""
+        return None if self.mode == confine.NONE else self.home / "caches" / name
+
+    def forget(self, folder):
+        """Drop a compilation cache that :meth:`cache_folder` gave (gone anyway if the zygote died)."""
+        if self.process is None or self.process.poll() is not None or not self.ready:
+            return
+        try:
+            self.control.sendall(b"forget " + str(folder).encode())
+            self._readline()
+        except (OSError, EOFError):
+            self.close()
 
     def close(self):
         """Stop the zygote process (a later fork starts another)."""
@@ -361,11 +459,11 @@ class Sandbox:
         self.memory_mb = memory_mb
         self.zygote = shared_zygote()
         self.scratch = Path(tempfile.mkdtemp(prefix="ch02-grading-"))
-        self.jax_cache = self.scratch / "jax-cache"
-        if seed_cache is not None and Path(seed_cache).is_dir():
-            shutil.copytree(seed_cache, self.jax_cache)
-        else:
-            self.jax_cache.mkdir()
+        self.seed = str(seed_cache) if seed_cache is not None and Path(seed_cache).is_dir() else None
+        self.jax_cache = self.zygote.cache_folder(self.scratch.name)
+        if self.jax_cache is None:  # unconfined: on the disk, in the scratch folder
+            self.jax_cache = self.scratch / "jax-cache"
+            shutil.copytree(self.seed, self.jax_cache) if self.seed else self.jax_cache.mkdir()
         self.runs = 0
 
     # -- batches ------------------------------------------------------------
@@ -431,6 +529,7 @@ class Sandbox:
         workdir.mkdir()
         writer = _Writer(payload_w)
         writer.send({"student": student, "workdir": str(workdir), "jax_cache": str(self.jax_cache),
+                     "seed": self.seed,  # copied into the cache by its first worker
                      # Address space, a backstop: JAX reserves far more than it touches.
                      "memory_mb": 4 * self.memory_mb})
         drain = _OutputDrain(output_r)
@@ -485,7 +584,9 @@ class Sandbox:
                 result.output += output
 
     def cleanup(self):
-        """Remove the scratch folder (the shared zygote lives on)."""
+        """Remove the scratch folder and the compilation cache (the shared zygote lives on)."""
+        if self.zygote.mode != confine.NONE:
+            self.zygote.forget(self.jax_cache)
         shutil.rmtree(self.scratch, ignore_errors=True)
 
     def __enter__(self):
