@@ -133,6 +133,19 @@ def noc_trajectories(x0, p0, T, N=20):
     N : int, optional
         Number of equally spaced sample times in [0, T], both ends included.
 
+    Notes
+    -----
+    Integrate accurately: odeint at its default tolerances (rtol = atol =
+    1.4e-8), or at rtol = atol = 1e-6 at the loosest. The shooting map
+    magnifies integration errors: an error in (x, p) made early grows up to
+    1600-fold by t = T on the optimal extremal (of the order of e^(T/2), see
+    "The initial guess" in the notebook), so odeint at 1e-6 already leaves a
+    boundary residual of 4e-4 when recomputed accurately, and moves the
+    solution (p(0), T) by 1.5e-4.
+    The grader accepts a (p(0), T) within 5e-3 of a true extremal (fixed-step
+    RK4 with one step per output interval lands 1.6e-3 away, odeint at 1e-4
+    7e-3 away).
+
     Returns
     -------
     ts : jax.Array, shape (N,)
@@ -167,8 +180,12 @@ def boundary_residual(p0, T, x0, xT):
     Returns
     -------
     jax.Array, shape (4,)
-        The three final-state errors x(T) - xT, then the residual of the
-        free-final-time condition at t = T; all zero at a solution.
+        (x(T) - xT, y(T) - yT, theta(T) - thetaT, H(T)): the three final-state
+        errors, then the Hamiltonian at t = T with u = u*(T) (the free-final-time
+        condition is H(T) = 0); all zero at a solution. Each component may
+        have the opposite sign (xT - x(T), -H(T)...), and the heading error
+        may differ by a multiple of 2 pi: Newton's method finds the same roots.
+        Any other multiple of H(T) is not accepted.
     """
     ts, xs, us, ps = noc_trajectories(x0, p0, T)
     return jnp.append(xs[-1] - jnp.asarray(xT), hamiltonian(xs[-1], ps[-1], us[-1]))
@@ -242,6 +259,172 @@ def single_shooting(p0, T, x0, xT, max_iters=10, tol=1e-4):
             break
     print("single_shooting did not converge: try another initial guess.")
     return p0, T
+
+
+#: Where the grader looks for extremals: 0 < T <= T_LARGEST and |p(0)| <= P_LARGEST. Every
+#: extremal of this problem found from guesses like the notebook's lies far inside (T from 15.7
+#: to a few tens, |p(0)| about 1); outside, integrating costs more the farther out (minutes at
+#: |p(0)| = 100, T = 1000) and tells nothing.
+T_LARGEST = 1000.0
+P_LARGEST = 100.0
+#: Largest distance |(p0, T) - (p0*, T*)| (2-norm) of a student's shooting result from the true
+#: extremal (p0*, T*) nearby: odeint at rtol = atol = 1e-6 lands 1.5e-4 away, fixed-step RK4 with
+#: one step per output interval (N = 20) 1.6e-3, odeint at 1e-4 7e-3, at 1e-3 3.5e-2.
+EXTREMAL_DISTANCE = 5e-3
+
+
+def shooting_for_grading(p0, T, x0, xT, max_iters, tol, T_largest, p_largest):
+    """The given ``single_shooting``'s Newton loop, silent, stopping as soon as an iterate is far
+    from every extremal (before integrating there, which could take hours).
+
+    Run by the grader in the student's namespace, on the student's ``newton_step``
+    and ``boundary_residual``.
+
+    Parameters
+    ----------
+    p0 : array_like, shape (3,)
+        Initial guess of the initial costate.
+    T : float
+        Initial guess of the final time.
+    x0, xT : array_like, shape (3,)
+        Initial and target final states.
+    max_iters : int
+        Largest number of Newton steps.
+    tol : float
+        Tolerance on the 2-norm of the boundary residual.
+    T_largest, p_largest : float
+        An iterate must keep 0 < T <= T_largest and every |p_i(0)| <= p_largest
+        (the grader passes ``T_LARGEST`` and ``P_LARGEST``).
+
+    Returns
+    -------
+    p0 : array_like, shape (3,)
+        Initial costate after the last step.
+    T : float or array_like, shape ()
+        Final time after the last step.
+
+    Raises
+    ------
+    RuntimeError
+        When a Newton step leaves that region (NaN included).
+    """
+    for k in range(max_iters):
+        p0, T = newton_step(p0, T, x0, xT)
+        costate, final_time = [float(c) for c in jnp.ravel(jnp.asarray(p0))], float(T)
+        if not (0 < final_time <= T_largest and len(costate) == 3 and all(abs(c) <= p_largest for c in costate)):
+            raise RuntimeError(
+                f"Newton step {k + 1} went to T = {final_time:.3g}, p(0) = ({', '.join(f'{c:.3g}' for c in costate)}), "
+                f"outside the region where this problem's extremals are looked for (0 < T <= {T_largest:g}, "
+                f"|p_i(0)| <= {p_largest:g}); stopped there")
+        error = float(jnp.linalg.norm(boundary_residual(p0, T, x0, xT)))
+        if not error >= tol:  # converged, or NaN
+            break
+    return p0, T
+
+
+def newton_system(p0, T, x0, xT):
+    """The boundary residual at (p(0), T) and its Jacobian, of the ``boundary_residual`` in scope.
+
+    Run by the grader in the student's namespace, to check the student's
+    ``newton_step`` against their own residual when it cannot be checked
+    against the reference's (a residual of their own integrator, differentiated
+    in forward mode, which odeint does not have).
+
+    Parameters
+    ----------
+    p0 : array_like, shape (3,)
+    T : float
+    x0, xT : array_like, shape (3,)
+
+    Returns
+    -------
+    residual : jax.Array, shape (4,)
+    jacobian : jax.Array, shape (4, 4)
+        d residual / d (p(0), T), by reverse mode, or forward mode where reverse fails.
+    """
+    def residual(z):
+        return boundary_residual(z[:3], z[3], x0, xT)
+
+    z = jnp.append(jnp.asarray(p0, dtype=float), T)
+    try:
+        jacobian = jax.jacrev(residual)(z)
+    except Exception:  # a residual that only forward mode differentiates
+        jacobian = jax.jacfwd(residual)(z)
+    return residual(z), jacobian
+
+
+def far_from_extremals(p0, T, x0, xT):
+    """Why (p(0), T) cannot be near any extremal, found without integrating; None when it may be.
+
+    On an extremal H = alpha - v*^2 - omega*^2 vanishes at all times, so
+    |v*| <= sqrt(alpha): reaching xT takes T >= |xT - x0| / sqrt(alpha)
+    (positions only), and H(0), known from p(0) and x0 alone, is 0.
+
+    Parameters
+    ----------
+    p0 : numpy.ndarray, shape (3,)
+    T : float
+    x0, xT : array_like, shape (3,)
+
+    Returns
+    -------
+    str or None
+    """
+    p0, x0, xT = (np.asarray(a, dtype=float) for a in (p0, x0, xT))
+    if not (np.all(np.isfinite(p0)) and np.isfinite(T)):
+        return "it is not finite"
+    shortest = np.hypot(*(xT[:2] - x0[:2])) / np.sqrt(alpha)
+    if T < 0.99 * shortest:
+        return (f"T = {T:.4g} is shorter than any extremal's: H = 0 along an extremal gives "
+                f"v^2 + omega^2 = alpha, so |v| <= {np.sqrt(alpha):g} and T >= {shortest:.4g}")
+    if T > T_LARGEST or np.max(np.abs(p0)) > P_LARGEST:
+        return (f"it is outside the region where this problem's extremals are looked for "
+                f"(T <= {T_LARGEST:g}, |p_i(0)| <= {P_LARGEST:g})")
+    v, omega = -(p0[0] * np.cos(x0[2]) + p0[1] * np.sin(x0[2])) / 2, -p0[2] / 2
+    if abs(alpha - v**2 - omega**2) > 0.05:
+        return f"H(0) = {alpha - v**2 - omega**2:.3g} there, but H = 0 at all times along an extremal"
+    return None
+
+
+def nearby_extremal(p0, T, x0, xT, steps=4, tol=1e-9):
+    """The extremal that Newton's method on ``shooting_residual`` reaches from (p(0), T), if it does.
+
+    Central differences (step 1e-6) give the Jacobian; the residual is accurate to
+    about 1e-9, so the steps converge (linearly, fast) to a true extremal.
+
+    Parameters
+    ----------
+    p0 : array_like, shape (3,)
+    T : float
+    x0, xT : array_like, shape (3,)
+    steps : int, optional
+        Most Newton steps taken.
+    tol : float, optional
+        Residual 2-norm below which the extremal is reached.
+
+    Returns
+    -------
+    numpy.ndarray, shape (4,) or None
+        (p0*, T*), or None when the steps do not reach a residual below ``tol``.
+    """
+    z = np.r_[np.asarray(p0, dtype=float), float(T)]
+    h = 1e-6
+
+    def residual(z):
+        return shooting_residual(z[:3], z[3], x0, xT)
+
+    for _ in range(steps):
+        r = residual(z)
+        if np.linalg.norm(r) < tol:
+            return z
+        jacobian = np.stack([(residual(z + h * e) - residual(z - h * e)) / (2 * h) for e in np.eye(4)], axis=1)
+        try:
+            z = z - np.linalg.solve(jacobian, r)
+        except np.linalg.LinAlgError:
+            return None
+        if not (np.all(np.isfinite(z)) and z[3] > 0):
+            return None
+    return z if np.linalg.norm(residual(z)) < tol else None
 
 
 def trajectory_cost(ts, us):

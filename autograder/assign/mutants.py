@@ -51,6 +51,12 @@ MUTANTS = {
     "unicycle_optimal_control": [
         M("unicycle_dynamics", "u[0] * jnp.cos(x[2]), u[0] * jnp.sin(x[2])",
           "u[0] * jnp.sin(x[2]), u[0] * jnp.cos(x[2])", "sin and cos swapped"),
+        # Both make the whole chain diverge at its first Newton step (T = -5e9, T = 1e13): the
+        # driver then stops before integrating there.
+        M("unicycle_dynamics", "u[0] * jnp.cos(x[2]), u[0] * jnp.sin(x[2])",
+          "u[1] * jnp.cos(x[2]), u[0] * jnp.sin(x[2])", "omega for v in dx/dt"),
+        M("unicycle_dynamics", "u[0] * jnp.sin(x[2]), u[1]])", "u[0] * jnp.sin(x[2]), u[0]])",
+          "v for omega in dtheta/dt"),
         M("hamiltonian", "alpha + jnp.sum(u ** 2)", "jnp.sum(u ** 2)", "running cost without alpha"),
         M("optimal_control", "-p[2] / 2])", "-p[2]])", "factor 1/2 missing in omega*"),
         M("optimal_control", "[-(p[0] * jnp.cos(x[2])", "[(p[0] * jnp.cos(x[2])", "sign of v*"),

@@ -6,6 +6,11 @@ does, so a separate process does it and leaves a JSON file behind; every
 grading process then reads plain numbers. ``python -m autograder.grade.expected
 STEM PATH`` is that process.
 
+It also measures the reference's own time for each test's calls (CPU seconds,
+compiling included: JAX's in-memory caches are cleared before each test, as a
+fresh sandbox worker starts without them); the sandbox's time limits are sized
+from it.
+
 The same process leaves the JAX programs of jax's own operations it compiled
 (``cos`` of a float64 scalar, ``linspace`` to 20 points...) in a compilation
 cache that seeds each submission's: students' code compiles the same ones.
@@ -18,6 +23,7 @@ import shutil
 import subprocess
 import sys
 import threading
+import time
 from pathlib import Path
 
 from ..catalog import NOTEBOOKS, REPO_ROOT
@@ -67,26 +73,42 @@ def ensure_expected():
 
 
 def load_expected(notebook):
-    """{test key: {call index: value}} of one notebook, empty when not computed."""
+    """The reference's values and times of one notebook, empty when not computed.
+
+    Returns
+    -------
+    values : dict
+        {test key: {call index: value}}.
+    seconds : dict
+        {test key: CPU seconds the reference took for the test's calls}.
+    """
     try:
         data = json.loads(cache_path(notebook).read_text())
-    except (OSError, ValueError):
-        return {}
-    return {test: {int(i): wire.decode(v) for i, v in calls.items()} for test, calls in data.items()}
+        values = {test: {int(i): wire.decode(v) for i, v in entry["calls"].items()} for test, entry in data.items()}
+        return values, {test: float(entry["seconds"]) for test, entry in data.items()}
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        return {}, {}
 
 
 def compute(stem):
-    """The reference's value of every call of a notebook's hidden tests, as plain data."""
+    """The reference's value of every call of a notebook's hidden tests, as plain data, and the
+    CPU seconds each test's calls took: ``{test key: {"calls": {index: value}, "seconds": s}}``."""
     import importlib
 
     from ..testing.outcome import Outcome
     from .hidden import hidden_tests
     module = importlib.import_module(next(nb.reference for nb in NOTEBOOKS if nb.stem == stem))
-    values = {}
+    jax = sys.modules.get("jax")
+    entries = {}
     for test in hidden_tests(stem):
         outcome = Outcome(test, [], module)
-        values[test.key] = {str(i): wire.encode(outcome.reference(i)) for i in range(len(test.calls))}
-    return values
+        if jax is not None:
+            jax.clear_caches()  # compiled as a fresh worker compiles: from nothing but the seed
+        started = time.process_time()
+        values = [outcome.reference(i) for i in range(len(test.calls))]
+        seconds = time.process_time() - started
+        entries[test.key] = {"calls": {str(i): wire.encode(v) for i, v in enumerate(values)}, "seconds": seconds}
+    return entries
 
 
 def keep_only_library_programs():

@@ -10,6 +10,7 @@ import numpy as np
 
 from ..catalog import NOTEBOOKS
 from ..testing.pictures import plt, png_data_uri
+from ..testing.spec import WHOLE_CHAIN
 
 STYLE = """
 body { font-family: system-ui, sans-serif; max-width: 960px; margin: 2em auto; color: #222; }
@@ -46,7 +47,8 @@ def _function_rows(tests):
             f"<tr><td></td><td class=\"{'pass' if t.passed else 'fail'}\">{'✓' if t.passed else '✗'} "
             f"{html.escape(t.name.split('::', 2)[-1])}</td><td>{_score(t.score, t.max_score)}</td>"
             f"<td><pre>{html.escape(t.output)}</pre></td></tr>" for t in group)
-        rows.append(f"<tr><td class=\"{status}\"><b>{html.escape(function)}</b></td><td></td>"
+        label = "whole chain (your functions together)" if function == WHOLE_CHAIN else function
+        rows.append(f"<tr><td class=\"{status}\"><b>{html.escape(label)}</b></td><td></td>"
                     f"<td>{_score(score, most)}</td><td></td></tr>{details}")
     return "".join(rows)
 
@@ -115,7 +117,7 @@ def class_page(rows):
         for key, (score, top) in per.items():
             seen[key] += 1
             passed[key] += score >= top - 1e-9
-    order = [(nb.stem, f) for nb in NOTEBOOKS for f in nb.graded]
+    order = [(nb.stem, f) for nb in NOTEBOOKS for f in (*nb.graded, WHOLE_CHAIN)]
     rates = "".join(
         f"<tr><td>{stem}</td><td>{function}</td><td>{passed[(stem, function)]}/{seen[(stem, function)]}</td>"
         f"<td><span class=\"bar\" style=\"width:{200 * passed[(stem, function)] / seen[(stem, function)]:.0f}px\">"

@@ -19,7 +19,7 @@ class Reference:
 
     def __init__(self, notebook):
         self.notebook = notebook
-        self._expected = load_expected(notebook)
+        self._expected, self._seconds = load_expected(notebook)
 
     @property
     def module(self):
@@ -29,6 +29,10 @@ class Reference:
     def expected(self, test):
         """The reference's values of a test's calls, computed beforehand (by call index)."""
         return self._expected.get(test.key, {})
+
+    def seconds(self, test):
+        """CPU seconds the reference took for a test's calls (None when not measured)."""
+        return self._seconds.get(test.key)
 
     def dependencies(self, function):
         return dependencies(self.notebook, function)

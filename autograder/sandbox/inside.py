@@ -56,10 +56,15 @@ def _describe(exc):
 
 
 def _student_frame(exc):
-    """Where in the student's code the exception was raised (cell and line), if there."""
-    for frame in reversed(traceback.extract_tb(exc.__traceback__)):
-        if frame.filename.startswith("<cell"):
-            return f"{frame.filename[1:-1]}, line {frame.lineno}"
+    """Where in the student's code the exception was raised (cell and line), if there; first, when
+    it was raised further in, inside reference code (the grader's run.py reads these words)."""
+    frames = traceback.extract_tb(exc.__traceback__)
+    for depth in range(len(frames) - 1, -1, -1):
+        if frames[depth].filename.startswith("<cell"):
+            where = f"{frames[depth].filename[1:-1]}, line {frames[depth].lineno}"
+            if any(frame.filename == "<reference>" for frame in frames[depth + 1:]):
+                return "inside the reference code standing in for your other functions, called from " + where
+            return where
     return None
 
 

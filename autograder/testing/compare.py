@@ -3,6 +3,10 @@ import numpy as np
 
 from ..sandbox.wire import Unsupported
 
+#: Polynomials of a higher degree are refused before any work on them (converting one of degree
+#: 10^6 to the standard basis would take hours); no answer of the course comes near.
+MAX_DEGREE = 1000
+
 
 def _kind(value):
     if isinstance(value, Unsupported):
@@ -58,6 +62,8 @@ def mismatch(got, want, rtol, atol):
     if isinstance(want, np.polynomial.Polynomial):
         if not isinstance(got, np.polynomial.Polynomial):
             return f"returned {_kind(got)} where a numpy.polynomial.Polynomial is expected"
+        if got.degree() > MAX_DEGREE:
+            return f"returned a polynomial of degree {got.degree()}, far more than this answer needs"
         got, want = got.convert().coef, np.trim_zeros(want.convert().coef, "b")
         got = np.pad(got, (0, max(len(want) - len(got), 0)))
         want = np.pad(want, (0, len(got) - len(want)))

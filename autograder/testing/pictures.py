@@ -3,11 +3,28 @@ import base64
 import io
 
 import matplotlib
+import numpy as np
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from .budget import OverBudget, within  # noqa: E402
+from .compare import as_array  # noqa: E402
 from .outcome import Outcome  # noqa: E402
+
+#: Most numbers a picture draws from a student's values; more are not drawn (drawing is C code
+#: that a time budget interrupts only once it returns).
+MAX_DRAWN = 200_000
+
+
+def _numbers(value):
+    """How many numbers a decoded value holds."""
+    if isinstance(value, (tuple, list)):
+        return sum(_numbers(v) for v in value)
+    if isinstance(value, np.polynomial.Polynomial):
+        return value.coef.size
+    array = as_array(value)
+    return 0 if array is None else array.size
 
 
 def png_data_uri(figure):
@@ -19,7 +36,8 @@ def png_data_uri(figure):
 
 
 def draw_all(figures, tests, results, reference):
-    """The pictures whose test ran, as (title, data URI); pictures of malformed values are skipped.
+    """The pictures whose test ran, as (title, data URI); pictures of malformed values are skipped,
+    and so are those of values too large to draw or that take longer than the figure's budget.
 
     Parameters
     ----------
@@ -37,15 +55,15 @@ def draw_all(figures, tests, results, reference):
     """
     pictures = []
     for figure in figures:
-        if figure.test not in results:
+        if figure.test not in results or sum(_numbers(r.value) for r in results[figure.test]) > MAX_DRAWN:
             continue
         try:
-            test = tests[figure.test]
-            outcome = Outcome(test, results[figure.test], reference.module, reference.expected(test))
-            drawn = figure.draw(outcome, plt.subplots)
-        except Exception:  # the student's values cannot be drawn: no picture, nothing else lost
+            with within(figure.budget):
+                test = tests[figure.test]
+                outcome = Outcome(test, results[figure.test], reference.module, reference.expected(test))
+                drawn = figure.draw(outcome, plt.subplots)
+                if drawn is not None:
+                    pictures.append((figure.title, png_data_uri(drawn)))
+        except (Exception, OverBudget):  # the student's values cannot be drawn: no picture, nothing else lost
             plt.close("all")
-            continue
-        if drawn is not None:
-            pictures.append((figure.title, png_data_uri(drawn)))
     return pictures

@@ -5,9 +5,14 @@ from dataclasses import dataclass, field
 from ..notebooks.extract import extract_definitions
 from ..notebooks.read import NotebookError, code_cells, read_notebook
 from ..sandbox import wire
+from .budget import OverBudget, within
 from .outcome import Outcome
 from .pictures import draw_all
-from .spec import Result, Score
+from .spec import WHOLE_CHAIN, Result, Score
+
+#: How the sandbox's error report marks an error raised inside reference code that stood in
+#: for the student's other functions (``_student_frame`` in sandbox/inside.py writes it).
+IN_REFERENCE = "inside the reference code"
 
 
 @dataclass
@@ -64,6 +69,9 @@ class NoReference:
     def expected(self, test):
         return {}
 
+    def seconds(self, test):
+        return None
+
 
 def test_name(notebook, test):
     """``<notebook stem>::<function>::<test name>``, as the contract requires."""
@@ -76,8 +84,8 @@ def _encode_arg(arg):
     return wire.encode(arg)
 
 
-def _case(test):
-    return {"timeout": test.timeout,
+def _case(test, reference):
+    return {"timeout": test.time_limit(reference.seconds(test)),
             "calls": [{"function": c.function, "args": [_encode_arg(a) for a in c.args],
                        "kwargs": {k: _encode_arg(v) for k, v in c.kwargs.items()}}
                       for c in test.calls]}
@@ -95,10 +103,39 @@ def _zero(notebook, tests, reason):
 
 def _score(notebook, test, outcome):
     try:
-        score = test.check(outcome)
+        with within(test.budget):
+            score = test.check(outcome)
+    except OverBudget:
+        score = Score(0.0, f"checking your values took too long: the check stopped after {test.budget:g} s")
     except Exception as exc:  # the student's value broke a check: it earns nothing
         score = Score(0.0, f"the returned value could not be checked ({type(exc).__name__})")
     return _result(notebook, test, min(max(float(score.fraction), 0.0), 1.0), score.message)
+
+
+def _note_reference_time(results, test, reference):
+    """Say, beside a time-out, how long the reference takes for the same calls."""
+    seconds = reference.seconds(test)
+    if seconds is None:
+        return
+    for result in results:
+        if result.status == "timeout":
+            result.message += (f" (the reference takes {seconds:.2g} s for this test's calls, compiling "
+                               f"included; the limit allows {test.limit_factor:g} times that plus "
+                               f"{test.compile_allowance:g} s, at most {test.timeout:g} s)")
+
+
+def _failed_in_reference(results):
+    return any(r.status == "error" and IN_REFERENCE in r.message for r in results)
+
+
+def _chain_hint(scored):
+    """Where the fault of a failed whole-chain test may lie, from the tests of each function alone."""
+    failed = sorted({r.function for r in scored if r.function != WHOLE_CHAIN and not r.passed})
+    if failed:
+        return (f"Where to look: {', '.join(failed)} also failed {'its' if len(failed) == 1 else 'their'} "
+                "own tests; start there.")
+    return ("Where to look: every function passed its own tests, so the fault is in how they work "
+            "together (the arguments one passes to the next, shapes, sign conventions, tolerances).")
 
 
 def _load_notes(problems):
@@ -146,17 +183,39 @@ def run_tests(notebook, path, tests, sandbox, reference=None, figures=()):
     # the worker (and the submission's compilation cache) only after that function's own tests.
     deps = {f: sorted(reference.dependencies(f)) if f else [] for f in groups}
     order = sorted(groups, key=lambda f: -1 if f is None else len(deps[f]))
-    batches = [{"cases": [_case(t) for t in groups[f]], "reference": reference.chunks(deps[f]),
-                "from_reference": deps[f], "given": reference.given([d for t in groups[f] for d in t.drivers])}
-               for f in order]
-    scored, raw = {}, {}
-    ran = sandbox.run_batches(student, batches)
-    for function, batch in zip(order, ran):
-        for test, results in zip(groups[function], batch.cases):
-            raw[test.key] = results
-            result = _score(notebook, test, Outcome(test, results, reference.module, reference.expected(test)))
-            result.output = reference.scrub(result.output)
-            scored[id(test)] = result
+
+    def batch(tests, from_reference):
+        return {"cases": [_case(t, reference) for t in tests], "reference": reference.chunks(from_reference),
+                "from_reference": from_reference,
+                "given": reference.given([d for t in tests for d in t.drivers])}
+
+    ran = sandbox.run_batches(student, [batch(groups[f], deps[f]) for f in order])
+    raw = {test.key: results for f, done in zip(order, ran) for test, results in zip(groups[f], done.cases)}
+    # A call that failed inside the reference code standing in for the student's other functions
+    # (jax.jacfwd through the reference's odeint...) says nothing about the student: that test
+    # is run again with the student's own functions (its ``alone`` form, when it has one).
+    again = [t.alone or t for t in tests
+             if t.isolated and deps[t.function] and _failed_in_reference(raw[t.key])]
+    own = {}
+    if again:
+        [rerun] = sandbox.run_batches(student, [batch(again, [])])
+        own = {t.key: (t, results) for t, results in zip(again, rerun.cases)}
+    scored = {}
+    for test in tests:
+        alone, results = own.get(test.key, (None, raw[test.key]))
+        raw[test.key] = results
+        _note_reference_time(results, test, reference)
+        graded = alone or test
+        expected = {} if alone is not None and alone is not test else reference.expected(test)
+        result = _score(notebook, graded, Outcome(graded, results, reference.module, expected))
+        if alone is not None:
+            result.output += (f"\n(Graded with your own {', '.join(deps[test.function])}: with the reference's "
+                              "in their place, your function failed inside them, which is no fault of yours.)")
+        scored[id(test)] = result
+    for result in scored.values():
+        if result.function == WHOLE_CHAIN and not result.passed:
+            result.output += "\n" + _chain_hint(scored.values())
+        result.output = reference.scrub(result.output)
     # every batch loads the same code: report its problems once
     load_notes = _load_notes(ran[0].load_problems) if ran else []
     by_name = {t.key: t for t in tests}

@@ -8,6 +8,18 @@ into a fraction of the points and a message.
 """
 from dataclasses import dataclass, field
 
+#: Seconds the grader may spend checking one test's values (integrating a student's shooting
+#: result, drawing a picture): past it the test fails, and costs nothing else.
+BUDGET = 5.0
+#: A call's time limit in the sandbox: this many times the reference's own time for the test's
+#: calls (CPU seconds, measured when the expected values are made), plus the allowance below for
+#: compiling and warming up, never more than the test's ``timeout``.
+LIMIT_FACTOR = 10.0
+COMPILE_ALLOWANCE = 10.0
+#: The ``function`` of a test of a notebook's whole chain (several of the student's functions
+#: together): reported as ``<stem>::whole_chain::<name>``, its points nobody's function's.
+WHOLE_CHAIN = "whole_chain"
+
 
 @dataclass(frozen=True)
 class Result:
@@ -57,7 +69,8 @@ class Test:
     Parameters
     ----------
     function : str
-        The graded function the test is about (its points go to that function).
+        The graded function the test is about (its points go to that function),
+        or :data:`WHOLE_CHAIN` for a test of the student's whole chain.
     name : str
         Short name, unique within the function; the full test name is
         ``<notebook stem>::<function>::<name>``.
@@ -72,11 +85,23 @@ class Test:
         reference's, so that a mistake elsewhere costs nothing here. When
         false, the student's own chain runs end to end.
     timeout : float
-        Seconds each call may take.
+        Seconds each call may take at most; the limit actually set is
+        ``limit_factor`` x the reference's time + ``compile_allowance``, when
+        that is smaller (and the reference's time is known).
     drivers : tuple of str
         Public functions of the reference module (solver set-ups, not graded
         functions) run in the student's namespace, so that they call the
         student's code: the end-to-end tests call them.
+    budget : float
+        Seconds the check may compute on the student's values in the grader.
+    limit_factor, compile_allowance : float
+        How the sandbox's time limit is sized from the reference's time.
+    alone : Test, optional
+        What to run instead, with the student's own functions, when a call of
+        an isolated test fails inside the reference code standing in for
+        them (``jax.jacfwd`` through the reference's odeint): same function,
+        name and points, its check needing no reference value. Default: this
+        test itself, with the student's own functions.
     """
 
     function: str
@@ -88,6 +113,16 @@ class Test:
     isolated: bool = True
     timeout: float = 30.0
     drivers: tuple = ()
+    budget: float = BUDGET
+    limit_factor: float = LIMIT_FACTOR
+    compile_allowance: float = COMPILE_ALLOWANCE
+    alone: object = None
+
+    def time_limit(self, reference_seconds):
+        """Seconds each call may take in the sandbox, given the reference's time (None: unknown)."""
+        if reference_seconds is None:
+            return self.timeout
+        return min(self.timeout, self.limit_factor * reference_seconds + self.compile_allowance)
 
     @property
     def key(self):
@@ -107,8 +142,11 @@ class Figure:
     draw : callable
         ``draw(outcome, axes_factory) -> matplotlib.figure.Figure``; it may raise
         on a student's malformed values, and then there is no picture.
+    budget : float
+        Seconds drawing may take in the grader; past it there is no picture.
     """
 
     title: str
     test: str
     draw: object
+    budget: float = BUDGET

@@ -6,7 +6,7 @@ from pathlib import Path
 import nbformat
 import pytest
 
-from autograder.assign.solved import fill_stubs, solve_notebook
+from autograder.assign.solved import fill_stubs, reference_source, solve_notebook
 from autograder.assign.variants import mutated_notebook
 from autograder.catalog import BY_STEM, NOTEBOOKS
 from autograder.grade.hidden import hidden_tests
@@ -82,28 +82,46 @@ def _is_isolated(notebook, test_result):
                 if full_name(notebook, t) == test_result.name).isolated
 
 
-def alternative_sources(stem):
-    source = (ALTERNATIVES / f"{stem}.py").read_text()
+def alternative(path):
+    """The graded functions an alternative file defines (the reference's for the others) and the
+    tests it is expected to fail, with words of their message (``EXPECT_FAILED``).
+
+    ``<stem>.py`` defines every graded function of notebook ``<stem>``; ``<stem>__<case>.py``
+    only those that differ from the reference.
+    """
+    notebook = BY_STEM[path.stem.split("__")[0]]
+    source = path.read_text()
     tree = ast.parse(source)
-    return {node.name: node_source(source, node) for node in tree.body
-            if isinstance(node, ast.FunctionDef)}
+    sources = {name: reference_source(notebook, name) for name in notebook.graded}
+    sources.update({node.name: node_source(source, node) for node in tree.body if isinstance(node, ast.FunctionDef)})
+    expect = next((ast.literal_eval(node.value) for node in tree.body if isinstance(node, ast.Assign)
+                   and [t.id for t in node.targets] == ["EXPECT_FAILED"]), {})
+    return notebook, sources, expect
 
 
-ALTERNATIVE_STEMS = sorted(p.stem for p in ALTERNATIVES.glob("*.py"))
+ALTERNATIVE_FILES = sorted(ALTERNATIVES.glob("*.py"))
 
 
 def test_every_notebook_has_an_alternative_implementation():
-    assert set(ALTERNATIVE_STEMS) == {nb.stem for nb in NOTEBOOKS}
+    full = {p.stem for p in ALTERNATIVE_FILES if "__" not in p.stem}
+    assert full == {nb.stem for nb in NOTEBOOKS}
+    for path in ALTERNATIVE_FILES:
+        notebook, _, _ = alternative(path)
+        defined = {n.name for n in ast.parse(path.read_text()).body if isinstance(n, ast.FunctionDef)}
+        assert defined <= set(notebook.graded) and defined
+        assert "__" in path.stem or defined == set(notebook.graded)
 
 
-@pytest.mark.parametrize("stem", ALTERNATIVE_STEMS)
-def test_a_different_correct_implementation_gets_full_marks(stem, sandbox, tmp_path):
-    notebook = BY_STEM[stem]
-    sources = alternative_sources(stem)
-    assert set(sources) == set(notebook.graded)
+@pytest.mark.parametrize("path", ALTERNATIVE_FILES, ids=[p.stem for p in ALTERNATIVE_FILES])
+def test_a_different_correct_implementation_gets_full_marks(path, sandbox, tmp_path):
+    """Or, where the notebook states a requirement it breaks, loses exactly the tests it names, with
+    the message it names."""
+    notebook, sources, expect = alternative(path)
     result = grade(notebook, fill_stubs(notebook, sources), sandbox, tmp_path)
-    failed = [t.name + ": " + t.output for t in result.tests if not t.passed]
-    assert not failed
+    failed = {t.name.split("::", 1)[1]: t.output for t in result.tests if not t.passed}
+    assert set(failed) == set(expect), failed
+    for key, words in expect.items():
+        assert words in failed[key]
 
 
 class RecordingSandbox:

@@ -380,3 +380,69 @@ def test_notebook_enables_x64_and_sets_alpha():
     imports = code_cells()[0]
     assert 'jax.config.update("jax_enable_x64", True)' in imports
     assert "\nalpha = 0.25" in imports and ref.alpha == ALPHA
+
+
+# (p0, T) that single shooting converges to with odeint at rtol = atol = 1e-6, and with fixed-step
+# RK4 at one step per output interval (N = 20): correct chains, 1.5e-4 and 1.6e-3 from the root.
+COARSE_SOLUTIONS = [(np.array([-0.85814598, -0.51535852, 0.85696261]), 15.66001838, 1.5e-4),
+                    (np.array([-0.85822017, -0.51544494, 0.85695345]), 15.65825653, 1.6e-3)]
+
+
+@pytest.mark.parametrize("p0, T, distance", COARSE_SOLUTIONS)
+def test_nearby_extremal_is_the_true_root_near_a_coarse_solution(p0, T, distance, bvp):
+    extremal = ref.nearby_extremal(p0, T, ref.X0, ref.XT)
+    assert extremal is not None
+    np.testing.assert_allclose(hand_residual(extremal, ref.X0, ref.XT), 0.0, atol=1e-8)
+    assert extremal[3] == pytest.approx(bvp[0][-1], abs=1e-7)  # solve_bvp's T*
+    assert np.linalg.norm(extremal - np.r_[p0, T]) == pytest.approx(distance, rel=0.1)
+    assert distance < ref.EXTREMAL_DISTANCE
+
+
+def test_nearby_extremal_is_none_far_from_every_extremal():
+    assert ref.nearby_extremal(np.array([-1.0, -0.5, 1.0]), 16.0, ref.X0, ref.XT, steps=2) is None
+
+
+def test_far_from_extremals_holds_for_no_extremal(shooting):
+    p0, T, _ = shooting
+    assert ref.far_from_extremals(p0, T, ref.X0, ref.XT) is None
+    for p_guess, T_guess in OTHER_EXTREMALS:
+        ts, xs, us, ps = ref.solve_with_bvp(ref.X0, ref.XT, np.array(p_guess), T_guess, N=5)
+        assert ref.far_from_extremals(ps[0], ts[-1], ref.X0, ref.XT) is None
+    # T >= |xT - x0| / sqrt(alpha): 5 sqrt(2) / 0.5
+    assert "T >= 14.14" in ref.far_from_extremals(p0, 13.0, ref.X0, ref.XT)
+    assert "H(0) =" in ref.far_from_extremals(p0 * 1.5, T, ref.X0, ref.XT)
+
+
+def test_shooting_for_grading_converges_and_stops_far_steps():
+    namespace = {"np": np, "jnp": jnp, "jax": jax, "boundary_residual": ref.boundary_residual,
+                 "newton_step": ref.newton_step}
+    exec(inspect.getsource(ref.shooting_for_grading), namespace)
+    drive = namespace["shooting_for_grading"]
+    p0, T = drive(ref.P0_GUESS, ref.T_GUESS, ref.X0, ref.XT, 10, 1e-9, ref.T_LARGEST, ref.P_LARGEST)
+    assert np.linalg.norm(ref.boundary_residual(p0, T, ref.X0, ref.XT)) < 1e-9
+    calls = []
+    namespace["newton_step"] = lambda p0, T, x0, xT: (jnp.array([1e4, 1e4, 1e4]), 1e5)
+    namespace["boundary_residual"] = lambda *args: calls.append(args)
+    with pytest.raises(RuntimeError, match="Newton step 1 went to T = 1e"):
+        drive(ref.P0_GUESS, ref.T_GUESS, ref.X0, ref.XT, 10, 1e-9, ref.T_LARGEST, ref.P_LARGEST)
+    assert not calls  # stopped before integrating there
+
+
+def test_newton_system_is_the_residual_and_its_jacobian():
+    namespace = {"jnp": jnp, "jax": jax, "boundary_residual": ref.boundary_residual}
+    exec(inspect.getsource(ref.newton_system), namespace)
+    residual, jacobian = namespace["newton_system"](ref.P0_GUESS, ref.T_GUESS, ref.X0, ref.XT)
+    np.testing.assert_allclose(residual, ref.boundary_residual(ref.P0_GUESS, ref.T_GUESS, ref.X0, ref.XT))
+    step = np.r_[ref.P0_GUESS, ref.T_GUESS] - np.linalg.solve(jacobian, residual)
+    p0, T = ref.newton_step(ref.P0_GUESS, ref.T_GUESS, ref.X0, ref.XT)
+    np.testing.assert_allclose(step, np.r_[p0, T], rtol=1e-10)
+
+
+@pytest.mark.parametrize("T_guess, steps", [(12.0, 8), (16.0, 5), (35.0, 6), (100.0, 6)])
+def test_the_notebook_numbers(T_guess, steps):
+    """From the provided p(0), guesses of T from 12 to 100 converge (11.5 does not); from T = 16, in 5 steps."""
+    (p0, T), printed = quiet(ref.single_shooting, ref.P0_GUESS, T_guess, ref.X0, ref.XT)
+    assert "did not converge" not in printed and printed.count("Newton step") == steps
+    assert float(T) == pytest.approx(15.659870, abs=1e-4)
+    (_, T), printed = quiet(ref.single_shooting, ref.P0_GUESS, 11.5, ref.X0, ref.XT)
+    assert "did not converge" in printed

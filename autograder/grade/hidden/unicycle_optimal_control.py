@@ -1,18 +1,22 @@
 """Hidden tests of ch02/exercises/unicycle_optimal_control.ipynb (Problem 5, single shooting).
 
 Pointwise functions are compared with the reference at random inputs. The
-boundary residual is compared up to the sign of each component (any sign
-convention drives Newton's method the same way). The end-to-end test runs the
-student's whole chain through the given single_shooting and accepts any
-extremal: the returned (p0, T) must satisfy the boundary conditions.
+boundary residual is compared up to the sign of each component and a multiple
+of 2 pi in the heading (any such convention drives Newton's method to the same
+roots), as its docstring says. The whole-chain test runs the student's chain
+through the given single_shooting's Newton loop and accepts any extremal: the
+reference's own Newton steps from the returned (p0, T) must reach a true
+extremal within ``ref.EXTREMAL_DISTANCE``, and the student's own
+noc_trajectories there must end at xT.
 """
 import numpy as np
 
 from solutions import unicycle_optimal_control as ref
 
+from ...testing.budget import OverBudget
 from ...testing.checks import failure, matches_reference, per_call
 from ...testing.compare import as_array, mismatch
-from ...testing.spec import Call, Figure, Result, Score, Test
+from ...testing.spec import WHOLE_CHAIN, Call, Figure, Result, Score, Test
 
 X0 = np.array([0.0, 0.0, np.pi / 2])
 XT = np.array([5.0, 5.0, np.pi / 2])
@@ -28,35 +32,85 @@ SHOTS = [(np.array(ref.P0_GUESS, dtype=float) + d, float(ref.T_GUESS) + dt)
 TRAJECTORY_INPUTS = [(np.array([1.0, -2.0, 0.3]), np.array([0.5, 0.3, -0.4]), 4.0),
                      (np.array([1.0, -1.0, 0.3]), np.array([0.4, -0.2, 0.3]), 3.0)]
 POINTWISE = dict(rtol=1e-6, atol=1e-9)
-INTEGRATED = dict(rtol=1e-4, atol=1e-6)   # other integrators and tolerances are fine
+# Integrations at well-conditioned inputs: odeint at rtol = atol = 1e-6 and fixed-step RK4 with one
+# step per output interval (tests/grader/alternatives) stay well inside these.
+INTEGRATED = dict(rtol=1e-4, atol=1e-6)
+
+
+def _up_to_sign(got, want, period=None):
+    """got = +-want, or +-want plus a multiple of ``period``, within INTEGRATED's tolerances."""
+    for candidate in (want, -want):
+        if period is not None:
+            candidate = candidate + period * np.round((got - candidate) / period)
+        if abs(got - candidate) <= INTEGRATED["atol"] + INTEGRATED["rtol"] * abs(want):
+            return True
+    return False
 
 
 def _residual_up_to_signs(outcome, i):
+    """(x(T) - xT, H(T)), each component of either sign, the heading error up to a multiple of 2 pi."""
     got = as_array(outcome.student[i].value)
     if got is None or got.shape != (4,):
         return "should return the 4 terminal conditions, shape (4,)"
-    return mismatch(np.abs(got), np.abs(np.asarray(outcome.reference(i), dtype=float)), **INTEGRATED)
+    if not np.all(np.isfinite(got)):
+        return "returned NaN or infinite values"
+    want = np.asarray(outcome.reference(i), dtype=float)
+    names = ("x(T) - xT", "y(T) - yT", "theta(T) - thetaT (up to a multiple of 2 pi)")
+    for k, name in enumerate(names):
+        if not _up_to_sign(got[k], want[k], 2 * np.pi if k == 2 else None):
+            return f"component {k} is not {name}, of either sign"
+    if not _up_to_sign(got[3], want[3]):
+        if abs(want[3]) > 1e-3 and np.sign(got[3]) * np.sign(want[3]) != 0:
+            return (f"the last component is {got[3] / want[3]:.2f} times H(T): return H(T) itself "
+                    "(either sign), as the docstring says")
+        return "the last component is not H(T), of either sign"
+    return None
 
 
-def _end_to_end(outcome):
-    """Half for a converged extremal (checked with the reference residual), half for reaching x(T) = xT
-    with the student's own noc_trajectories at it."""
-    fractions, messages = [], []
+def _newton_step_on_own_residual(outcome, i):
+    """Call i is newton_step from SHOTS[i // 2], call i + 1 the student's own residual and its Jacobian
+    there: the step must be z - J^-1 r."""
+    p0, T = SHOTS[i // 2]
+    try:
+        residual, jacobian = (as_array(a) for a in outcome.student[i + 1].value)
+        step = np.r_[p0, T] - np.linalg.solve(jacobian, residual)
+    except (TypeError, ValueError, np.linalg.LinAlgError):
+        return failure(outcome.student[i + 1]) or "your boundary_residual's Jacobian could not be computed"
+    got = outcome.student[i].value
+    return mismatch(got, (step[:3], step[3]), **INTEGRATED)
+
+
+def _whole_chain(outcome):
+    """Half for a (p0, T) near a true extremal (the reference's Newton steps from it reach one within
+    ref.EXTREMAL_DISTANCE), half for the student's own noc_trajectories ending at xT from there."""
     why = failure(outcome.student[0])
     if why:
         return Score(0.0, why)
     try:
         p0, T = as_array(outcome.student[0].value[0]), float(outcome.student[0].value[1])
-        residual = float(np.linalg.norm(ref.shooting_residual(p0, T, X0, XT)))
+        if p0 is None or p0.shape != (3,):
+            raise ValueError
     except (TypeError, ValueError, IndexError):
         return Score(0.0, "single_shooting with your functions did not return (p0, T)")
-    # 1e-4: the true residual of a converged shooting run is the integrator's error (about 3e-6 for
-    # odeint at its default tolerances here); a non-converged one is far larger.
-    converged = np.isfinite(residual) and residual < 1e-4 and T > 0
-    fractions.append(1.0 if converged else 0.0)
-    if not converged:
-        messages.append("single shooting with your functions did not converge to an extremal "
-                        f"(true boundary residual {residual:.1e})")
+    fractions, messages = [], []
+    far = ref.far_from_extremals(p0, T, X0, XT)
+    if far:
+        fractions.append(0.0)
+        messages.append(f"your (p0, T) is far from any extremal: {far}")
+    else:
+        try:
+            extremal = ref.nearby_extremal(p0, T, X0, XT)
+        except OverBudget as exc:
+            extremal, far = None, f"the check stopped after {exc.seconds:g} s"
+        distance = np.inf if extremal is None else float(np.linalg.norm(np.r_[p0, T] - extremal))
+        fractions.append(1.0 if distance <= ref.EXTREMAL_DISTANCE else 0.0)
+        if extremal is None:
+            messages.append("your (p0, T) is far from any extremal: "
+                            + (far or "Newton's method on an accurate residual does not converge from it"))
+        elif distance > ref.EXTREMAL_DISTANCE:
+            messages.append(f"your (p0, T) is {distance:.1e} from the true extremal nearby (T = {extremal[3]:.6f}); "
+                            f"a correct chain integrating at rtol 1e-6 or finer lands within "
+                            f"{ref.EXTREMAL_DISTANCE:g}")
     why = failure(outcome.student[1])
     try:
         reached = why is None and float(np.max(np.abs(as_array(outcome.student[1].value[1])[-1] - XT))) < 1e-5
@@ -64,7 +118,8 @@ def _end_to_end(outcome):
         reached = False
     fractions.append(1.0 if reached else 0.0)
     if not reached:
-        messages.append(why or "your noc_trajectories at your solution does not end at x(T) = (5, 5, pi/2)")
+        messages.append(why or "your noc_trajectories (at its default N) from your (p0, T) does not end at "
+                               "x(T) = (5, 5, pi/2) within 1e-5")
     return Score(float(np.mean(fractions)), "; ".join(messages))
 
 
@@ -110,17 +165,26 @@ TESTS = (
          per_call(_residual_up_to_signs), timeout=60),
     Test("newton_step", "values", "One Newton step on the boundary residual from several (p0, T).", 4,
          tuple(Call("newton_step", (p0, T, X0, XT)) for p0, T in SHOTS),
-         matches_reference(**INTEGRATED), timeout=90),
-    Test("newton_step", "end_to_end",
-         "Your whole chain: single_shooting from the notebook's guess converges to an extremal, and your "
-         "noc_trajectories there ends at x(T) = xT.", 7,
-         (Call("single_shooting", (np.asarray(ref.P0_GUESS, float), float(ref.T_GUESS), X0, XT),
-               {"max_iters": 10, "tol": 1e-9}),
-          Call("noc_trajectories", (X0, Result(0, (0,)), Result(0, (1,))), {"N": 50})),
-         _end_to_end, isolated=False, timeout=90),
+         matches_reference(**INTEGRATED), timeout=90,
+         # With the reference's boundary_residual (odeint: reverse mode only) jax.jacfwd fails: then
+         # the step is checked against the student's own residual and its Jacobian.
+         alone=Test("newton_step", "values", "One Newton step on your own boundary residual from several (p0, T).",
+                    4, tuple(Call(f, (p0, T, X0, XT)) for p0, T in SHOTS for f in ("newton_step", "newton_system")),
+                    per_call(_newton_step_on_own_residual, calls=range(0, 2 * len(SHOTS), 2)), timeout=90,
+                    drivers=("newton_system",))),
+    Test(WHOLE_CHAIN, "single_shooting",
+         "Your whole chain: single_shooting's Newton loop from the notebook's guess reaches a (p0, T) within "
+         f"{ref.EXTREMAL_DISTANCE:g} of a true extremal (the grader's accurate Newton steps from it converge "
+         "there), and your noc_trajectories from it ends at x(T) = xT.", 7,
+         (Call("shooting_for_grading", (np.asarray(ref.P0_GUESS, float), float(ref.T_GUESS), X0, XT),
+               {"max_iters": 10, "tol": 1e-9, "T_largest": ref.T_LARGEST, "p_largest": ref.P_LARGEST}),
+          Call("noc_trajectories", (X0, Result(0, (0,)), Result(0, (1,))))),
+         # A diverging chain stops at its first far step (the driver); correct chains written with
+         # Python loops take 15-20 times the reference's time here: the limit leaves them room.
+         _whole_chain, isolated=False, timeout=90, drivers=("shooting_for_grading",), limit_factor=30),
 )
 
 FIGURES = (
     Figure("Problem 5: your unicycle path and controls (single shooting with your functions)",
-           "newton_step::end_to_end", _draw_solution),
+           f"{WHOLE_CHAIN}::single_shooting", _draw_solution),
 )
