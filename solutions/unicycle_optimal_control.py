@@ -312,10 +312,10 @@ def shooting_for_grading(p0, T, x0, xT, max_iters, tol, T_largest, p_largest):
         p0, T = newton_step(p0, T, x0, xT)
         costate, final_time = [float(c) for c in jnp.ravel(jnp.asarray(p0))], float(T)
         if not (0 < final_time <= T_largest and len(costate) == 3 and all(abs(c) <= p_largest for c in costate)):
-            raise RuntimeError(
-                f"Newton step {k + 1} went to T = {final_time:.3g}, p(0) = ({', '.join(f'{c:.3g}' for c in costate)}), "
-                f"outside the region where this problem's extremals are looked for (0 < T <= {T_largest:g}, "
-                f"|p_i(0)| <= {p_largest:g}); stopped there")
+            where = ", ".join(f"{c:.3g}" for c in costate)
+            raise RuntimeError(f"Newton step {k + 1} went to T = {final_time:.3g}, p(0) = ({where}), outside "
+                               f"the region where this problem's extremals are looked for (0 < T <= {T_largest:g}, "
+                               f"|p_i(0)| <= {p_largest:g}); stopped there")
         error = float(jnp.linalg.norm(boundary_residual(p0, T, x0, xT)))
         if not error >= tol:  # converged, or NaN
             break

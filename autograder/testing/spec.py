@@ -122,7 +122,7 @@ class Test:
         """Seconds each call may take in the sandbox, given the reference's time (None: unknown)."""
         if reference_seconds is None:
             return self.timeout
-        return min(self.timeout, self.limit_factor * reference_seconds + self.compile_allowance)
+        return min(self.timeout, round(self.limit_factor * reference_seconds + self.compile_allowance, 1))
 
     @property
     def key(self):

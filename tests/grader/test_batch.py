@@ -13,6 +13,7 @@ import pytest
 from autograder.assign.examples import build_examples
 from autograder.catalog import NOTEBOOKS, REPO_ROOT
 from autograder.grade.batch import grade_all
+from autograder.testing.spec import WHOLE_CHAIN
 from conftest import EXAMPLES
 
 
@@ -83,7 +84,7 @@ def test_results_json_is_gradescopes_format(graded):
         stems = {nb.stem: set(nb.graded) for nb in NOTEBOOKS}
         for test in document["tests"]:
             stem, function = test["name"].split("::")[:2]
-            assert function in stems[stem] and 0 <= test["score"] <= test["max_score"]
+            assert function in stems[stem] | {WHOLE_CHAIN} and 0 <= test["score"] <= test["max_score"]
         assert document["score"] == pytest.approx(sum(t["score"] for t in document["tests"]))
 
 
