@@ -6,7 +6,7 @@ from pathlib import Path
 import nbformat
 import pytest
 
-from autograder.assign.solved import fill_stubs, solve_notebook
+from autograder.assign.solved import fill_stubs, reference_source, solve_notebook
 from autograder.assign.variants import mutated_notebook
 from autograder.catalog import BY_STEM, NOTEBOOKS
 from autograder.grade.hidden import hidden_tests
@@ -82,40 +82,57 @@ def _is_isolated(notebook, test_result):
                 if full_name(notebook, t) == test_result.name).isolated
 
 
-def alternative_sources(name, graded):
-    """Graded function -> its source in ``alternatives/<name>.py``, with the top-level statements
-    written since the previous graded function (helpers, constants built by them) before it, as
-    a student would put them in the stub's cell; the module docstring and the imports (the
-    notebook's own) are left out."""
-    source = (ALTERNATIVES / f"{name}.py").read_text()
-    body = [node for node in ast.parse(source).body if not isinstance(node, (ast.Import, ast.ImportFrom))]
-    if body and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant):
-        body = body[1:]
-    sources, pending = {}, []
-    for node in body:
+def alternative(path):
+    """What an alternative file grades: its notebook, the source of every graded function, the
+    graded functions it defines, and the tests it is expected to fail with words of their message
+    (``EXPECT_FAILED``).
+
+    ``<stem>.py`` defines every graded function of notebook ``<stem>``; ``<stem>__<case>.py`` those
+    that differ from the reference (the reference's stand for the others). The top-level statements
+    written since the previous graded function (helpers, constants built by them) go before each,
+    as a student would put them in the stub's cell; the module docstring and the imports (the
+    notebook's own) are left out.
+    """
+    notebook = BY_STEM[path.stem.split("__")[0]]
+    source = path.read_text()
+    sources = {name: reference_source(notebook, name) for name in notebook.graded}
+    defined, pending, expect = set(), [], {}
+    for node in ast.parse(source).body:
+        if isinstance(node, (ast.Import, ast.ImportFrom)) or (
+                isinstance(node, ast.Expr) and isinstance(node.value, ast.Constant)):
+            continue
+        if isinstance(node, ast.Assign) and [getattr(t, "id", None) for t in node.targets] == ["EXPECT_FAILED"]:
+            expect = ast.literal_eval(node.value)
+            continue
         pending.append(node_source(source, node))
-        if isinstance(node, ast.FunctionDef) and node.name in graded:
+        if isinstance(node, ast.FunctionDef) and node.name in notebook.graded:
             sources[node.name] = "\n".join(pending)
+            defined.add(node.name)
             pending = []
-    return sources
+    return notebook, sources, defined, expect
 
 
-# alternatives/<notebook stem>.py, and more as <notebook stem>__<what differs>.py
-ALTERNATIVE_NAMES = sorted(p.stem for p in ALTERNATIVES.glob("*.py"))
+ALTERNATIVE_FILES = sorted(ALTERNATIVES.glob("*.py"))
 
 
 def test_every_notebook_has_an_alternative_implementation():
-    assert {name.split("__")[0] for name in ALTERNATIVE_NAMES} == {nb.stem for nb in NOTEBOOKS}
+    full = {p.stem for p in ALTERNATIVE_FILES if "__" not in p.stem}
+    assert full == {nb.stem for nb in NOTEBOOKS}
+    for path in ALTERNATIVE_FILES:
+        notebook, _, defined, _ = alternative(path)
+        assert defined and ("__" in path.stem or defined == set(notebook.graded)), path.name
 
 
-@pytest.mark.parametrize("name", ALTERNATIVE_NAMES)
-def test_a_different_correct_implementation_gets_full_marks(name, sandbox, tmp_path):
-    notebook = BY_STEM[name.split("__")[0]]
-    sources = alternative_sources(name, notebook.graded)
-    assert set(sources) == set(notebook.graded)
+@pytest.mark.parametrize("path", ALTERNATIVE_FILES, ids=[p.stem for p in ALTERNATIVE_FILES])
+def test_a_different_correct_implementation_gets_full_marks(path, sandbox, tmp_path):
+    """Or, where the notebook states a requirement it breaks, loses exactly the tests it names, with
+    the message it names."""
+    notebook, sources, _, expect = alternative(path)
     result = grade(notebook, fill_stubs(notebook, sources), sandbox, tmp_path)
-    failed = [t.name + ": " + t.output for t in result.tests if not t.passed]
-    assert not failed
+    failed = {t.name.split("::", 1)[1]: t.output for t in result.tests if not t.passed}
+    assert set(failed) == set(expect), failed
+    for key, words in expect.items():
+        assert words in failed[key]
 
 
 class RecordingSandbox:
