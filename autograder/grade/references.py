@@ -1,4 +1,5 @@
-"""The reference code a test's sandbox needs: the other graded functions, as plain source."""
+"""The reference code a test's sandbox needs: the other graded functions and the given code, as
+source chunks that the sandbox compiles before they leave the grader."""
 import ast
 import functools
 import importlib
@@ -7,7 +8,6 @@ import inspect
 from ..catalog import CH02, NOTEBOOKS, WORKED_EXAMPLES
 from ..notebooks.extract import extract_definitions
 from ..notebooks.read import CodeCell, read_notebook
-from ..notebooks.source import node_source
 
 
 @functools.lru_cache(maxsize=None)
@@ -67,7 +67,12 @@ def reference_chunks(notebook, names):
 
 
 def given_chunks(notebook, drivers=()):
-    """Reference source to run in the student's namespace: the given functions and drivers.
+    """The given functions and drivers, with the reference module's imports and the constants
+    they read, as sandbox chunks.
+
+    The sandbox compiles them and runs them with module globals of their own, the
+    graded names they call bound to the student's functions; so they work
+    whatever the student imported, renamed or shadowed.
 
     Parameters
     ----------
@@ -79,14 +84,7 @@ def given_chunks(notebook, drivers=()):
     -------
     list of dict
     """
-    functions = _functions(notebook.reference)
-    source = module_source(notebook.reference)
-    chunks = []
-    for name in dict.fromkeys((*notebook.given, *drivers)):
-        node = functions[name]
-        chunks.append({"cell": 0, "line": 1, "names": [name], "source": node_source(source, node)})
-    return chunks
-
+    return reference_chunks(notebook, set(notebook.given) | set(drivers))
 
 
 @functools.lru_cache(maxsize=None)

@@ -7,8 +7,10 @@ the third-party site-packages on its path and neither the grader nor the
 solutions package importable. It reports nothing but plain data: the values
 the student's functions returned, as JSON lines.
 """
+import base64
 import io
 import json
+import marshal
 import os
 import signal
 import socket
@@ -64,11 +66,15 @@ def _student_frame(exc):
 
 
 def _load(chunks, namespace, filename):
+    """Run chunks in a namespace: the student's from source, trusted ones from their compiled code."""
     problems = []
     for chunk in chunks:
-        name = filename.format(cell=chunk["cell"] + 1)
         try:
-            code = compile("\n" * (chunk["line"] - 1) + chunk["source"], name, "exec")
+            if "code" in chunk:  # compiled by the grader: no source text comes here
+                code = marshal.loads(base64.b64decode(chunk["code"]))
+            else:
+                code = compile("\n" * (chunk["line"] - 1) + chunk["source"],
+                               filename.format(cell=chunk["cell"] + 1), "exec")
             exec(code, namespace)
         except BaseException as exc:  # SystemExit too: a definition must not end the batch
             problems.append({"names": chunk["names"], **_describe(exc)})
@@ -92,13 +98,13 @@ def _resolve(arg, results, decode):
 
 def _run_child(setup, stream, results_fd):
     """Run groups of cases, read one line at a time: the grader sends the next group (and the
-    reference code it needs) only when the previous one is done."""
-    from wire import decode, dumps, encode  # after the fork: the zygote imported it already
+    reference code it needs, compiled) only when the previous one is done."""
+    from wire import decode, dumps, result_line  # after the fork: the zygote imported it already
 
     out = os.fdopen(results_fd, "wb", buffering=0)
 
     def send(message):
-        out.write(dumps(message))
+        out.write(message if isinstance(message, bytes) else dumps(message))
 
     reference = {"__name__": "reference"}
     settings = _process_settings()
@@ -108,17 +114,31 @@ def _run_child(setup, stream, results_fd):
             break
         _restore(settings)  # what one batch's calls changed there, the next batch does not inherit
         group = json.loads(line)
+        del line
         _load(group.pop("reference"), reference, "<reference>")
         student = {"__name__": "__main__"}  # afresh: names taken from the reference before are the student's again
         problems = _load(setup["student"], student, "<cell {cell}>")
         for name in group.get("from_reference", []):
             if name in reference:
                 student[name] = reference[name]
-        _load(group.pop("given"), student, "<given>")
-        del line  # nothing of the reference's source may stay reachable from the student's code
+        _load_given(group, student)
         send({"event": "loaded", "problems": problems})
-        _run_cases(group["cases"], student, send, decode, encode)
+        _run_cases(group["cases"], student, send, decode, result_line)
     out.close()
+
+
+def _load_given(group, student):
+    """Run the given code and drivers with module globals of their own (their own imports and
+    constants), the graded names they read bound to the student's, and put what they define
+    into the student's namespace."""
+    given = {"__name__": "given"}
+    for name in group.get("given_reads", []):
+        if name in student:
+            given[name] = student[name]
+    _load(group.get("given", []), given, "<given>")
+    for name in group.get("given_exports", []):
+        if name in given:
+            student[name] = given[name]
 
 
 def _process_settings():
@@ -143,7 +163,8 @@ def _restore(settings):
                     pass
 
 
-def _run_cases(cases, student, send, decode, encode):
+def _run_cases(cases, student, send, decode, result_line):
+    """Run the calls of each case, sending one message per call and one at the end of each case."""
     for case in cases:
         results = []
         for call in case["calls"]:
@@ -156,8 +177,9 @@ def _run_cases(cases, student, send, decode, encode):
                 args = [_resolve(a, results, decode) for a in call["args"]]
                 kwargs = {k: _resolve(v, results, decode) for k, v in call.get("kwargs", {}).items()}
                 value = function(*args, **kwargs)
+                line = result_line(value)  # before the value counts as a result: encoding it may fail
                 results.append(value)
-                send({"event": "result", "status": "ok", "value": encode(value)})
+                send(line)
             except _Skipped:
                 results.append(_FAILED)
                 send({"event": "result", "status": "skipped"})
@@ -167,6 +189,7 @@ def _run_cases(cases, student, send, decode, encode):
                       **_describe(exc)})
 
         send({"event": "case_done"})
+
 
 def _child(payload_fd, results_fd, output_fd, control, site_dirs):
     """A keeper process that starts the worker, waits for it, and says how it ended."""

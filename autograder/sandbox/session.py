@@ -1,10 +1,23 @@
 """The grader's side of the sandbox: start the zygote, send it batches of cases, read plain results.
 
 A fault in one case (a time-out, a crash, garbage on the pipe) costs that case
-only: its child is killed and a new one takes the remaining cases.
+only: its child is killed and a new one takes the remaining cases. A watchdog
+thread per worker checks the worker's whole process tree on a timer, whatever
+its pipes carry: its memory, and its CPU time (a student's time limits count
+the student's own CPU time, not the wall clock that a busy neighbour steals;
+the wall clock is only a backstop for code that sleeps or blocks).
+
+The reference's code (and the given code and drivers the grader injects,
+which may hold reference-only code) is compiled here and crosses as code
+objects: its source text never reaches a process that runs student code.
 """
+import ast
 import atexit
+import base64
+import builtins
+import functools
 import json
+import marshal
 import os
 import queue
 import select
@@ -24,12 +37,17 @@ from . import wire
 from ..catalog import CH02
 
 HERE = Path(__file__).resolve().parent
-MAX_LINE = 64 << 20
 #: Resident memory (shared pages included) a worker and its children may use. Correct JAX
 #: shooting code needs 500-700 MB while it compiles; grading the reference submission peaks
 #: near 570 MB for the whole process tree (bench/benchmark.py).
 MEMORY_MB = 1000
 OUTPUT_KEPT = 8 << 10
+#: A call may take this many times its CPU time limit in wall-clock time, plus the margin
+#: (seconds), before it is stopped as sleeping or blocked: a slow machine, or a neighbour
+#: using the CPU, must not fail a correct submission.
+WALL_FACTOR, WALL_MARGIN = 3.0, 10.0
+#: How often (seconds) the watchdog looks at a worker's process tree.
+WATCH_PERIOD = 0.1
 #: How JAX compiles in the sandbox (and, to share its compiled operations, for the reference):
 #: single-threaded XLA, 64-bit, every program kept in the persistent compilation cache.
 COMPILATION_ENVIRONMENT = {"JAX_PLATFORMS": "cpu", "JAX_ENABLE_X64": "1",
@@ -51,8 +69,9 @@ class CallResult:
     Parameters
     ----------
     status : str
-        ``ok``, ``error`` (it raised), ``missing`` (no such function),
-        ``timeout``, ``crashed`` or ``not run`` (an earlier call of its case failed).
+        ``ok``, ``error`` (it raised, or returned a value that cannot be read),
+        ``missing`` (no such function), ``timeout``, ``memory``, ``crashed``
+        or ``not run`` (an earlier call of its case failed).
     value : object
         The decoded return value when ``status`` is ``ok``.
     message : str
@@ -143,6 +162,18 @@ class MemoryExceeded(Exception):
     """The worker's processes used more memory than allowed (and were stopped)."""
 
 
+class CpuTimeExceeded(TimeoutError):
+    """The worker's processes used more CPU time than the call's limit (and were stopped)."""
+
+
+class WallTimeExceeded(TimeoutError):
+    """The call waited past the wall-clock backstop (sleeping or blocked) and was stopped."""
+
+    def __init__(self, wall, cpu):
+        super().__init__()
+        self.wall, self.cpu = wall, cpu
+
+
 #: What can go wrong while waiting for a worker's message: each costs the case it happens in.
 FAULTS = (TimeoutError, EOFError, ValueError, KeyError, MemoryExceeded)
 
@@ -159,6 +190,8 @@ def process_tree(root):
 
 
 _CHILDREN_LISTED = os.path.exists(f"/proc/self/task/{os.getpid()}/children")
+_PAGE = os.sysconf("SC_PAGE_SIZE")
+_TICK = os.sysconf("SC_CLK_TCK")
 
 
 def _listed_children(pid):
@@ -187,52 +220,196 @@ def _scanned_children():
     return lambda pid: table.get(pid, [])
 
 
-def _resident_mb(root):
-    """Resident memory of a process and all its descendants, in MB."""
-    total = 0
-    for pid in process_tree(root):
+def tree_usage(root):
+    """Resident memory and CPU time of a process and all its descendants.
+
+    Parameters
+    ----------
+    root : int
+        A pid.
+
+    Returns
+    -------
+    pids : list of int
+        The processes of the tree.
+    resident_mb : float
+        Their resident memory (shared pages counted in each process), in MB.
+    cpu_seconds : float
+        Their user and system time, with that of their children that have
+        ended and were waited for (utime + stime + cutime + cstime).
+    """
+    pids, pages, ticks = process_tree(root), 0, 0
+    for pid in pids:
         try:
-            with open(f"/proc/{pid}/statm") as handle:
-                total += int(handle.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+            with open(f"/proc/{pid}/stat") as handle:
+                fields = handle.read().rsplit(")", 1)[1].split()
+            ticks += sum(int(f) for f in fields[11:15])
+            pages += int(fields[21])
         except (OSError, IndexError, ValueError):
             continue
-    return total / 2**20
+    return pids, pages * _PAGE / 2**20, ticks / _TICK
+
+
+def _kill_tree(pids):
+    for pid in pids:
+        _kill(pid)
+
+
+class _Watchdog(threading.Thread):
+    """Looks at a worker's process tree on a timer and stops it at the first limit it passes.
+
+    The reader arms it for each message it awaits (:meth:`arm`) with that wait's
+    CPU time limit; the watchdog stops the whole tree when it holds more
+    resident memory than allowed, has used more CPU time than the limit since
+    it was armed, or has waited past the wall-clock backstop, and keeps why in
+    ``verdict`` (an exception for the reader to raise).
+
+    Parameters
+    ----------
+    memory_mb : float
+        Resident memory the tree may hold.
+    """
+
+    def __init__(self, memory_mb):
+        super().__init__(daemon=True)
+        self.memory_mb, self.root, self.verdict = memory_mb, None, None
+        self._lock, self._halt = threading.Lock(), threading.Event()
+        self._limit = self._cpu_start = self._wall_start = None
+        self.start()
+
+    def watch(self, root):
+        """Start watching the tree under ``root`` (the worker's pid)."""
+        with self._lock:
+            self.root = root
+
+    def arm(self, cpu_seconds):
+        """Give the coming wait a CPU time limit (and its wall-clock backstop) from now."""
+        cpu = tree_usage(self.root)[2] if self.root else 0.0
+        with self._lock:
+            self._limit, self._cpu_start, self._wall_start = cpu_seconds, cpu, time.monotonic()
+
+    def stop(self):
+        self._halt.set()
+        self.join(timeout=5)
+
+    def run(self):
+        while not self._halt.wait(WATCH_PERIOD):
+            with self._lock:
+                if self.root is None or self.verdict is not None or self._limit is None:
+                    continue
+                pids, resident, cpu = tree_usage(self.root)
+                used, waited = cpu - self._cpu_start, time.monotonic() - self._wall_start
+                if resident > self.memory_mb:
+                    self.verdict = MemoryExceeded()
+                elif used > self._limit:
+                    self.verdict = CpuTimeExceeded()
+                elif waited > backstop(self._limit):
+                    self.verdict = WallTimeExceeded(waited, used)
+                else:
+                    continue
+                _kill_tree(pids)  # the worker first: its PID namespace, and all it started, end with it
+
+
+def backstop(cpu_seconds):
+    """Wall-clock seconds a wait with a CPU time limit of ``cpu_seconds`` may last."""
+    return WALL_FACTOR * cpu_seconds + WALL_MARGIN
 
 
 class _Lines:
-    """JSON lines from a pipe, each awaited with a deadline, watching the worker's memory."""
+    """JSON lines from a pipe, each awaited under a CPU time limit that a watchdog enforces.
 
-    POLL = 0.1
+    Parameters
+    ----------
+    fd : int
+        The read end of the results pipe.
+    watchdog : _Watchdog
+    """
 
-    def __init__(self, fd, memory_mb):
-        self.fd, self.buffer, self.memory_mb, self.worker = fd, b"", memory_mb, None
+    POLL = 0.5
 
-    def next(self, timeout):
-        """The next message; ``Ended`` when the worker's end is reported instead."""
-        message = self._next(timeout)
+    def __init__(self, fd, watchdog):
+        self.fd, self.buffer, self.watchdog = fd, bytearray(), watchdog
+
+    def next(self, cpu_seconds):
+        """The next message, awaited for at most ``cpu_seconds`` of the worker's CPU time.
+
+        Raises
+        ------
+        Ended
+            The worker's end is reported instead.
+        MemoryExceeded, CpuTimeExceeded, WallTimeExceeded
+            The watchdog stopped the worker.
+        TimeoutError
+            No message before the wall-clock backstop (no worker to watch yet).
+        EOFError, wire.DecodeError
+            The pipe closed, or the line is not a message.
+        """
+        self.watchdog.arm(cpu_seconds)
+        try:
+            message = self._next(backstop(cpu_seconds) + 2 * WATCH_PERIOD)
+        except (EOFError, TimeoutError):
+            # The watchdog's kill closes the pipe (or ends the keeper's wait): say why.
+            raise self.watchdog.verdict or sys.exc_info()[1]
         if message.get("event") == "ended":
-            raise Ended(message)
+            raise self.watchdog.verdict or Ended(message)
         return message
 
     def _next(self, timeout):
         deadline = time.monotonic() + timeout
-        while b"\n" not in self.buffer:
+        while (end := self.buffer.find(b"\n")) < 0:
+            if len(self.buffer) > wire.MAX_MESSAGE:
+                raise wire.DecodeError(f"a message over the size limit ({wire.MAX_MESSAGE} bytes)")
             left = deadline - time.monotonic()
             if left <= 0:
                 raise TimeoutError
             ready, _, _ = select.select([self.fd], [], [], min(left, self.POLL))
-            if not ready:
-                if self.worker and _resident_mb(self.worker) > self.memory_mb:
-                    raise MemoryExceeded
-                continue
-            data = os.read(self.fd, 1 << 20)
-            if not data:
-                raise EOFError
-            self.buffer += data
-            if len(self.buffer) > MAX_LINE:
-                raise ValueError("a message larger than the limit")
-        line, self.buffer = self.buffer.split(b"\n", 1)
+            if ready:
+                data = os.read(self.fd, 1 << 16)
+                if not data:
+                    raise EOFError
+                self.buffer += data
+        line = bytes(self.buffer[:end])
+        del self.buffer[:end + 1]
         return wire.loads(line)
+
+
+@functools.lru_cache(maxsize=4096)
+def _compiled(filename, line, source):
+    """A chunk compiled here, at its own line, as base64 of its marshalled code object."""
+    code = compile("\n" * (line - 1) + source, filename, "exec", dont_inherit=True)
+    return base64.b64encode(marshal.dumps(code)).decode("ascii")
+
+
+def _compile(chunks, filename):
+    """Chunks of trusted code as the worker loads them: names and code, no source."""
+    return [{"cell": c["cell"], "names": list(c["names"]),
+             "code": _compiled(filename.format(cell=c["cell"] + 1), c["line"], c["source"])} for c in chunks]
+
+
+def _given_program(chunks):
+    """The given code and drivers of a batch, for a namespace of their own in the worker.
+
+    They run with their own module globals (the reference module's imports and
+    constants, in ``chunks``), so they work whatever the student imported,
+    renamed or shadowed. ``reads``: the globals they read that they do not
+    define (the graded functions), taken from the student's namespace;
+    ``exports``: the functions and classes they define, put into it.
+    """
+    defined, reads, exports = set(), set(), []
+    for chunk in chunks:
+        defined |= set(chunk["names"])
+        reads |= _global_reads(chunk["source"])
+        if any(isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef))
+               for node in ast.parse(chunk["source"]).body):
+            exports.extend(chunk["names"])
+    return {"given": _compile(chunks, "<given>"), "given_exports": exports,
+            "given_reads": sorted(reads - defined - set(dir(builtins)))}
+
+
+@functools.lru_cache(maxsize=4096)
+def _global_reads(source):
+    from ..notebooks.source import global_reads
+    return frozenset(global_reads(source))
 
 
 class Zygote:
@@ -349,9 +526,9 @@ class Sandbox:
     Parameters
     ----------
     load_timeout : float
-        Seconds a child may take to load the student's definitions.
+        Seconds of CPU time a child may take to load the student's definitions.
     memory_mb : float
-        Resident memory a child and its processes may use.
+        Resident memory a child and all its processes may use together.
     seed_cache : pathlib.Path, optional
         A folder of compiled programs copied into the cache first.
     """
@@ -377,16 +554,22 @@ class Sandbox:
         student : list of dict
             The student's chunks (``cell``, ``line``, ``names``, ``source``).
         cases : list of dict
-            Each ``{"calls": [...], "timeout": seconds}``; a call is
+            Each ``{"calls": [...], "timeout": seconds}`` (of CPU time per call, the
+            wall clock stopping at ``backstop(timeout)``); a call is
             ``{"function": name, "args": [...], "kwargs": {...}}`` with
             arguments encoded by :mod:`wire`; an argument may be
             ``{"result_of": k, "item": [i, ...]}``, an earlier call's result.
         reference : list of dict
-            Reference chunks, loaded into a namespace of their own.
+            Reference chunks (source), compiled here and loaded as code into a
+            namespace of their own.
         from_reference : list of str
             Names the student's namespace takes from the reference namespace.
         given : list of dict
-            Chunks run in the student's namespace after the student's code.
+            Chunks of trusted code (source) compiled here and run after the
+            student's code in a namespace of their own, as module globals of the
+            functions they define: the globals they read and do not define come
+            from the student's namespace, and the functions and classes they
+            define are put into it.
 
         Returns
         -------
@@ -435,9 +618,14 @@ class Sandbox:
                      "memory_mb": 4 * self.memory_mb})
         drain = _OutputDrain(output_r)
         drain.start()
-        lines = _Lines(results_r, self.memory_mb)
+        watchdog = _Watchdog(self.memory_mb)
+        lines = _Lines(results_r, watchdog)
         batch, start = position
         served, sent, worker = [], set(), None
+
+        def failure(exc, limit, during):
+            return _failure(exc, limit, during, self.memory_mb, drain.text())
+
         try:
             for batch in range(batch, len(batches)):
                 spec, result = batches[batch], results[batch]
@@ -445,19 +633,20 @@ class Sandbox:
                 served.append(result)
                 new = [c for c in spec["reference"] if _key(c) not in sent]
                 sent.update(_key(c) for c in new)
-                writer.send({"reference": new, "from_reference": list(spec["from_reference"]),
-                             "given": list(spec["given"]), "cases": cases[start:]})
+                writer.send({"reference": _compile(new, "<reference>"), "from_reference": list(spec["from_reference"]),
+                             **_given_program(spec["given"]), "cases": cases[start:]})
                 try:
                     if worker is None:
-                        worker = lines.worker = lines.next(10).get("pid")
+                        worker = lines.next(10).get("pid")
+                        watchdog.watch(worker)
                     problems = lines.next(self.load_timeout).get("problems", [])
                 except FAULTS as exc:
                     # Loading is shared by every case of a batch: when it fails, they all fail.
-                    failed = _failure(exc, self.load_timeout, "loading your definitions", self.memory_mb)
+                    failed = failure(exc, self.load_timeout, "loading your definitions")
                     result.cases.extend(_finish_case([], case, failed) for case in cases[start:])
                     return batch + 1, 0
                 if start == 0:
-                    result.load_problems = problems
+                    result.load_problems = problems if isinstance(problems, list) else []
                 index, calls = start, []
                 try:
                     for index in range(start, len(cases)):
@@ -465,15 +654,16 @@ class Sandbox:
                         for _ in cases[index]["calls"]:
                             calls.append(_call_result(lines.next(cases[index].get("timeout", 30))))
                         if lines.next(5).get("event") != "case_done":
-                            raise ValueError("out of step")
+                            raise wire.DecodeError("a message out of step with the calls")
                         result.cases.append(calls)
                 except FAULTS as exc:
-                    failed = _failure(exc, cases[index].get("timeout", 30), "this call", self.memory_mb)
+                    failed = failure(exc, cases[index].get("timeout", 30), "this call")
                     result.cases.append(_finish_case(calls, cases[index], failed))
                     return (batch, index + 1) if index + 1 < len(cases) else (batch + 1, 0)
                 start = 0
             return len(batches), 0
         finally:
+            watchdog.stop()
             _kill(worker)  # the worker first: its PID namespace, and all it started, end with it
             _kill_group(pid)
             writer.close()
@@ -517,33 +707,79 @@ def _kill_group(pid):
 def _call_result(message):
     status = message.get("status")
     if status == "ok":
-        return CallResult("ok", wire.decode(message.get("value")))
+        try:
+            return CallResult("ok", wire.decode(message.get("value")))
+        except wire.DecodeError as exc:
+            return CallResult("error", message=f"the returned value cannot be checked: {exc}")
     if status == "missing":
         return CallResult("missing", message="the function is not defined")
     if status == "skipped":
         return CallResult("not run", message="not run: a call whose result it needs failed")
+    if status != "error":
+        raise wire.DecodeError("a result of no known status")
     where = f" ({message['where']})" if message.get("where") else ""
-    return CallResult("error", message=f"{message.get('type', 'Exception')}: "
-                                       f"{message.get('message', '')}{where}"[:400])
+    text = f"{message.get('type', 'Exception')}: {message.get('message', '')}"
+    return CallResult("error", message=f"{text}{where}{_cause(text)}"[:400])
 
 
-def _failure(exc, timeout, during, memory_mb):
+#: Words of an error, or of a crashed worker's output, that say it could not start a thread.
+_NO_THREAD = ("can't start new thread", "pthread_create", "Resource temporarily unavailable")
+
+
+def _cause(text):
+    """A hint at the cause an error's words show, if they show one."""
+    return " (could not start a thread: process limit)" if any(w in text for w in _NO_THREAD) else ""
+
+
+def _failure(exc, limit, during, memory_mb, output=""):
+    """The result of a call (or a loading) that a fault stopped, saying what stopped it.
+
+    Parameters
+    ----------
+    exc : Exception
+        One of ``FAULTS``.
+    limit : float
+        The CPU time limit of the wait, in seconds.
+    during : str
+        What was running (``this call``, ``loading your definitions``).
+    memory_mb : float
+    output : str
+        What the worker printed (a crash may say why there).
+
+    Returns
+    -------
+    CallResult
+    """
     if isinstance(exc, MemoryExceeded):
-        return CallResult("memory", message=f"{during} stopped: memory limit exceeded ({memory_mb} MB)")
+        return CallResult("memory", message=f"{during} stopped: memory limit exceeded ({memory_mb:g} MB)")
+    if isinstance(exc, CpuTimeExceeded):
+        return CallResult("timeout", message=f"{during} timed out after {limit:g} s of CPU time (its time limit)")
+    if isinstance(exc, WallTimeExceeded):
+        return CallResult("timeout", message=f"{during} timed out after {exc.wall:.0f} s of waiting, having used "
+                                             f"{exc.cpu:.1f} s of CPU time: it sleeps or is blocked (the wall-clock "
+                                             f"limit is {backstop(limit):g} s)")
     if isinstance(exc, TimeoutError):
-        return CallResult("timeout", message=f"{during} timed out after {timeout:g} s")
+        return CallResult("timeout", message=f"{during} timed out after {backstop(limit):g} s (wall clock)")
     if isinstance(exc, Ended) and exc.signal is not None:
         name = signal.Signals(exc.signal).name if exc.signal in signal.Signals._value2member_map_ else exc.signal
-        hint = " (the memory limit?)" if exc.signal in (signal.SIGABRT, signal.SIGSEGV, signal.SIGBUS) else ""
+        hint = {signal.SIGXCPU: " (the CPU time limit)",
+                signal.SIGXFSZ: " (the limit on the size of files it writes)"}.get(exc.signal, _cause(output))
         return CallResult("crashed", message=f"{during} crashed: the worker process was killed by {name}{hint}")
+    if isinstance(exc, Ended) and exc.code is not None:
+        return CallResult("crashed", message=f"{during} ended the worker process with exit status {exc.code} "
+                                             f"(os._exit, or a crash){_cause(output)}")
     if isinstance(exc, EOFError):
         return CallResult("crashed", message=f"{during} ended the worker process abruptly "
                                              "(os._exit, a signal or a crash)")
+    if isinstance(exc, wire.DecodeError):
+        return CallResult("crashed", message=f"the worker sent something that is not a result: {exc}")
     return CallResult("crashed", message="the worker sent something that is not a result")
 
 
 def _finish_case(calls, case, failed):
-    calls = list(calls)
+    """A case's results when ``failed`` stopped it: after the calls that returned (a fault at
+    its end, once every call returned, takes the place of the last)."""
+    calls = list(calls)[:len(case["calls"]) - 1]
     calls.append(failed)
     while len(calls) < len(case["calls"]):
         calls.append(CallResult("not run", message="not run: an earlier call in this test failed"))

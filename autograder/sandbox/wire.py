@@ -2,10 +2,14 @@
 
 Numbers, booleans, None, strings, lists, tuples, string-keyed dicts, numpy
 arrays (and anything ``numpy.asarray`` turns into a numeric array, such as JAX
-arrays) and ``numpy.polynomial.Polynomial`` cross; anything else becomes a
-note naming its type. Non-finite floats are spelled out so that JSON stays
-strict. Both sides import this module, so it needs only the standard library
-and numpy.
+arrays; they cross as float64) and ``numpy.polynomial.Polynomial`` cross;
+anything else becomes a note naming its type. Non-finite floats are spelled
+out so that JSON stays strict. Both sides import this module, so it needs only
+the standard library and numpy.
+
+What comes back from a worker is hostile: :func:`loads` and :func:`decode`
+bound the size and depth of what they accept, and anything malformed raises
+:class:`DecodeError`, which costs the one call it came with.
 """
 import json
 import math
@@ -13,7 +17,30 @@ import math
 import numpy as np
 
 MAX_DEPTH = 8
-MAX_ITEMS = 100_000
+#: Numbers (and strings, in units of 16 characters) one value may hold. The largest value a
+#: correct submission returns in the hidden tests holds 2001 numbers (the example
+#: full-marks submission, measured); 25 times that leaves room for other correct styles.
+MAX_NUMBERS = 50_000
+#: Bytes of one message. The largest a correct submission sends is 38.9 kB (measured as
+#: above); 2 MB is 54 times that (and holds MAX_NUMBERS numbers in any notation), and
+#: parsing 2 MB of JSON costs the grader at most a few tens of MB, whatever its shape.
+MAX_MESSAGE = 2 << 20
+MAX_STRING = 10_000
+
+
+class DecodeError(ValueError):
+    """What came back is not a value :func:`encode` makes, or it is over a size limit."""
+
+
+class _Budget:
+    """Counts the numbers a value holds, and says so when it holds too many."""
+
+    def __init__(self):
+        self.left = MAX_NUMBERS
+
+    def spend(self, count):
+        self.left -= count
+        return self.left >= 0
 
 
 def _float(x):
@@ -21,7 +48,11 @@ def _float(x):
     return x if math.isfinite(x) else {"float": repr(x)}
 
 
-def encode(value, depth=0):
+def _string_cost(text):
+    return 1 + len(text) // 16
+
+
+def encode(value, depth=0, budget=None):
     """Turn a value into JSON-ready plain data.
 
     Parameters
@@ -29,16 +60,25 @@ def encode(value, depth=0):
     value : object
     depth : int
         Nesting level so far (deep structures are cut off).
+    budget : _Budget, optional
+        Numbers left for the whole value (a fresh budget of ``MAX_NUMBERS`` by default).
 
     Returns
     -------
     object
-        Built from dict, list, str, int, float, bool and None only.
+        Built from dict, list, str, int, float, bool and None only; a value over
+        ``MAX_NUMBERS`` becomes a ``too_large`` note, which :func:`decode` refuses.
     """
+    budget = _Budget() if budget is None else budget
     if depth > MAX_DEPTH:
         return {"unsupported": "structure nested too deeply"}
-    if value is None or isinstance(value, (bool, str)):
-        return value if not isinstance(value, str) else value[:10_000]
+    if isinstance(value, str):
+        value = value[:MAX_STRING]
+        return value if budget.spend(_string_cost(value)) else _too_large()
+    if not budget.spend(1):
+        return _too_large()
+    if value is None or isinstance(value, bool):
+        return value
     if isinstance(value, (int, np.integer)) and not isinstance(value, np.bool_):
         return int(value) if abs(int(value)) < 2**63 else _float(value)
     if isinstance(value, (float, np.floating)):
@@ -46,26 +86,32 @@ def encode(value, depth=0):
     if isinstance(value, np.bool_):
         return bool(value)
     if isinstance(value, np.polynomial.Polynomial):
-        return {"polynomial": encode(np.asarray(value.coef, dtype=float), depth + 1),
-                "domain": encode(np.asarray(value.domain, dtype=float), depth + 1),
-                "window": encode(np.asarray(value.window, dtype=float), depth + 1)}
+        return {"polynomial": encode(np.asarray(value.coef, dtype=float), depth + 1, budget),
+                "domain": encode(np.asarray(value.domain, dtype=float), depth + 1, budget),
+                "window": encode(np.asarray(value.window, dtype=float), depth + 1, budget)}
     if isinstance(value, (list, tuple)):
-        if len(value) > MAX_ITEMS:
-            return {"unsupported": f"sequence of {len(value)} items"}
-        return {"tuple" if isinstance(value, tuple) else "list": [encode(v, depth + 1) for v in value]}
+        if len(value) > budget.left:
+            return _too_large()
+        return {"tuple" if isinstance(value, tuple) else "list": [encode(v, depth + 1, budget) for v in value]}
     if isinstance(value, dict):
-        return {"dict": {str(k): encode(v, depth + 1) for k, v in list(value.items())[:1000]}}
+        if len(value) > budget.left:
+            return _too_large()
+        return {"dict": {str(k)[:MAX_STRING]: encode(v, depth + 1, budget) for k, v in list(value.items())}}
     try:
         array = np.asarray(value)
     except Exception:
         array = None
-    if array is not None and array.dtype.kind in "biuf" and array.size <= MAX_ITEMS:
-        flat = array.astype(float).ravel()
-        return {"array": [_float(x) for x in flat], "shape": list(array.shape),
-                "dtype": str(array.dtype)}
+    if array is not None and array.dtype.kind in "biuf":
+        if not budget.spend(array.size):
+            return _too_large()
+        return {"array": [_float(x) for x in array.astype(float).ravel()], "shape": list(array.shape)}
     if array is not None and array.dtype.kind == "c":
         return {"unsupported": "complex array"}
     return {"unsupported": type(value).__name__[:100]}
+
+
+def _too_large():
+    return {"too_large": MAX_NUMBERS}
 
 
 class Unsupported:
@@ -79,40 +125,94 @@ class Unsupported:
 
 
 def _decode_float(x):
-    return float(x["float"]) if isinstance(x, dict) else float(x)
+    if isinstance(x, dict) and isinstance(x.get("float"), str) and len(x["float"]) < 8:
+        return float(x["float"])
+    if isinstance(x, (int, float)) and not isinstance(x, bool):
+        return float(x)
+    raise DecodeError("an array holds something that is not a number")
 
 
-def decode(data):
+def _shape(shape, size):
+    if not (isinstance(shape, list) and len(shape) <= 32
+            and all(isinstance(n, int) and not isinstance(n, bool) and n >= 0 for n in shape)
+            and math.prod(shape) == size):
+        raise DecodeError("an array's shape does not match its values")
+    return shape
+
+
+def decode(data, depth=0, budget=None):
     """Rebuild a value from what :func:`encode` produced.
 
     Parameters
     ----------
     data : object
+        Parsed JSON, from a process that may be hostile.
+    depth : int
+        Nesting level so far.
+    budget : _Budget, optional
+        Numbers left for the whole value (a fresh budget by default).
 
     Returns
     -------
     object
-        Numbers, strings, lists, tuples, dicts, ``numpy.ndarray`` (with the
-        original dtype name in its float64 values), ``Polynomial`` or
-        :class:`Unsupported`.
+        Numbers, strings, lists, tuples, dicts, ``numpy.ndarray`` of float64,
+        ``Polynomial`` or :class:`Unsupported`.
+
+    Raises
+    ------
+    DecodeError
+        When ``data`` is malformed, nested deeper than ``encode`` nests, or
+        holds more than ``MAX_NUMBERS`` numbers.
     """
-    if not isinstance(data, dict):
+    budget = _Budget() if budget is None else budget
+    if depth > MAX_DEPTH + 1:
+        raise DecodeError("the value is nested too deeply")
+    if isinstance(data, str):
+        cost = _string_cost(data)
+    elif isinstance(data, dict) and isinstance(data.get("array"), list):
+        cost = len(data["array"])
+    else:
+        cost = 1
+    if not budget.spend(cost):
+        data = _too_large()
+    if data is None or isinstance(data, (bool, int, float, str)):
         return data
-    if "float" in data:
-        return _decode_float(data)
-    if "array" in data:
-        flat = np.array([_decode_float(x) for x in data["array"]], dtype=float)
-        return flat.reshape(data["shape"])
-    if "tuple" in data:
-        return tuple(decode(v) for v in data["tuple"])
-    if "list" in data:
-        return [decode(v) for v in data["list"]]
-    if "dict" in data:
-        return {k: decode(v) for k, v in data["dict"].items()}
-    if "polynomial" in data:
-        return np.polynomial.Polynomial(decode(data["polynomial"]), decode(data["domain"]),
-                                        decode(data["window"]))
-    return Unsupported(data.get("unsupported", "unknown"))
+    if not isinstance(data, dict) or len(data) > 3:
+        raise DecodeError("not a value the sandbox encodes")
+    try:
+        if "too_large" in data:
+            raise DecodeError(f"the value is too large to check: it holds more than {MAX_NUMBERS} numbers "
+                              "(the correct answers of these tests hold a few thousand at most)")
+        if "float" in data:
+            return _decode_float(data)
+        if "array" in data:
+            flat = np.array([_decode_float(x) for x in data["array"]], dtype=float)
+            return flat.reshape(_shape(data["shape"], flat.size))
+        for kind, build in (("tuple", tuple), ("list", list)):
+            if kind in data:
+                if not isinstance(data[kind], list):
+                    raise DecodeError(f"a {kind} that is not a list")
+                return build(decode(v, depth + 1, budget) for v in data[kind])
+        if "dict" in data:
+            return {str(k): decode(v, depth + 1, budget) for k, v in data["dict"].items()}
+        if "polynomial" in data:
+            parts = [decode(data[k], depth + 1, budget) for k in ("polynomial", "domain", "window")]
+            return np.polynomial.Polynomial(*parts)
+        return Unsupported(str(data.get("unsupported", "unknown"))[:100])
+    except DecodeError:
+        raise
+    except (TypeError, ValueError, KeyError, AttributeError, OverflowError) as exc:
+        raise DecodeError(f"a malformed value ({type(exc).__name__})") from None
+
+
+def result_line(value):
+    """The message of a call that returned ``value``, as a JSON line (bytes).
+
+    A value whose line would exceed ``MAX_MESSAGE`` (long strings, say) is sent
+    as a ``too_large`` note instead, which :func:`decode` refuses.
+    """
+    line = dumps({"event": "result", "status": "ok", "value": encode(value)})
+    return line if len(line) <= MAX_MESSAGE else dumps({"event": "result", "status": "ok", "value": _too_large()})
 
 
 def dumps(message):
@@ -121,8 +221,20 @@ def dumps(message):
 
 
 def loads(line):
-    """Parse one JSON line; ``ValueError`` when it is not one."""
-    message = json.loads(line)
+    """Parse one JSON line into a message (a dict).
+
+    Raises
+    ------
+    DecodeError
+        When the line is over ``MAX_MESSAGE`` bytes, is not JSON, nests deeper
+        than Python's parser allows, or is not an object.
+    """
+    if len(line) > MAX_MESSAGE:
+        raise DecodeError(f"a message over the size limit ({MAX_MESSAGE} bytes)")
+    try:
+        message = json.loads(line)
+    except (ValueError, RecursionError, UnicodeDecodeError) as exc:
+        raise DecodeError(f"a message that is not JSON ({type(exc).__name__})") from None
     if not isinstance(message, dict):
-        raise ValueError("message is not an object")
+        raise DecodeError("message is not an object")
     return message

@@ -1,0 +1,310 @@
+"""The sandbox's protocol with its workers: limits that a worker cannot dodge, faults that cost
+their own case only, and nothing of the reference's source in a process that runs student code."""
+import json
+import os
+import resource
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import nbformat
+import pytest
+
+from autograder.assign.solved import solve_notebook
+from autograder.catalog import BY_STEM, REPO_ROOT
+from autograder.grade.hidden import hidden_tests
+from autograder.grade.references import given_chunks, reference_chunks
+from autograder.grade.runner import grade_notebook
+from autograder.sandbox import session, wire
+from autograder.sandbox.session import Sandbox
+from autograder.testing.run import test_name as full_name
+
+UNICYCLE = BY_STEM["unicycle_optimal_control"]
+
+
+def chunk(source, names=(), cell=0):
+    return {"cell": cell, "line": 1, "names": list(names), "source": textwrap.dedent(source)}
+
+
+def case(function, *args, timeout=10):
+    return {"calls": [{"function": function, "args": [wire.encode(a) for a in args]}], "timeout": timeout}
+
+
+def timed(sandbox, student, cases, **kwargs):
+    started = time.monotonic()
+    batch = sandbox.run(student, cases, **kwargs)
+    return batch, time.monotonic() - started
+
+
+@pytest.fixture(scope="module")
+def sandbox():
+    with Sandbox() as sb:
+        yield sb
+
+
+# -- memory: watched on a timer, for the whole tree ---------------------------------------------
+
+HOARD = chunk('''
+    def hoard(megabytes, children):
+        """Hold memory in this process and in children, while a thread keeps every pipe busy."""
+        import os, stat, threading, time
+        def chatter():
+            while True:
+                for fd in range(3, 64):
+                    try:
+                        if stat.S_ISFIFO(os.fstat(fd).st_mode):
+                            os.write(fd, b" ")
+                    except OSError:
+                        pass
+                time.sleep(0.02)
+        threading.Thread(target=chatter, daemon=True).start()
+        for _ in range(children):
+            if os.fork() == 0:
+                held = b"x" * (megabytes << 20)
+                time.sleep(60)
+                os._exit(0)
+        held = b"x" * (megabytes << 20)
+        time.sleep(60)
+    ''', ["hoard"])
+
+
+def test_memory_is_checked_on_a_timer_whatever_the_pipe_carries_and_bounds_the_whole_tree():
+    # Four processes of 250 MB each, under a limit of 600 MB for the tree: each alone is well
+    # under it (and under the address-space limit), and the pipe is never quiet for 20 ms.
+    with Sandbox(memory_mb=600) as sb:
+        batch, took = timed(sb, [HOARD], [case("hoard", 250, 3, timeout=30), case("hoard", 1, 0, timeout=0.5)])
+    first = batch.cases[0][0]
+    assert first.status == "memory" and "memory limit exceeded (600 MB)" in first.message
+    assert batch.cases[1][0].status == "timeout"  # the next case ran in a new worker
+    assert took < 20, "the watchdog waited for the call's time limit instead"
+
+
+# -- time: the student's own CPU time, and a wall-clock backstop --------------------------------
+
+CLOCKS = chunk('''
+    def spin():
+        while True:
+            pass
+
+    def nap():
+        import time
+        time.sleep(120)
+
+    def starved(cpu_seconds):
+        """Use this much CPU time on CPU 0 (shared with hogs), and say how long it took."""
+        import os, time
+        os.sched_setaffinity(0, {0})
+        started, cpu = time.monotonic(), time.process_time()
+        while time.process_time() - cpu < cpu_seconds:
+            pass
+        return time.monotonic() - started
+    ''', ["spin", "nap", "starved"])
+
+
+def test_a_busy_call_is_stopped_by_its_cpu_time(sandbox):
+    batch, took = timed(sandbox, [CLOCKS], [case("spin", timeout=1)])
+    assert batch.cases[0][0].status == "timeout"
+    assert "timed out after 1 s of CPU time" in batch.cases[0][0].message
+    assert took < session.backstop(1)
+
+
+def test_a_sleeping_call_is_stopped_by_the_wall_clock_backstop(sandbox, monkeypatch):
+    monkeypatch.setattr(session, "WALL_MARGIN", 2.0)
+    batch, took = timed(sandbox, [CLOCKS], [case("nap", timeout=1)])
+    message = batch.cases[0][0].message
+    assert batch.cases[0][0].status == "timeout" and "sleeps or is blocked" in message, message
+    assert "wall-clock limit is 5 s" in message
+    assert 5 <= took < 15
+
+
+def test_a_call_starved_by_a_neighbour_still_passes(sandbox):
+    hog = "import os\nos.sched_setaffinity(0, {0})\nwhile True:\n    pass\n"
+    hogs = [subprocess.Popen([sys.executable, "-c", hog]) for _ in range(3)]
+    try:
+        time.sleep(0.5)
+        batch = sandbox.run([CLOCKS], [case("starved", 1.0, timeout=2)])
+    finally:
+        for process in hogs:
+            process.kill()
+            process.wait()
+    result = batch.cases[0][0]
+    assert result.status == "ok", result.message
+    assert result.value > 2, "the hogs did not slow the call: the test proves nothing"
+
+
+def test_a_thread_the_process_limit_refuses_is_named_as_such(sandbox):
+    student = [chunk('''
+        def threads():
+            import resource, threading
+            resource.setrlimit(resource.RLIMIT_NPROC, (1, 1))
+            threading.Thread(target=print).start()
+        ''', ["threads"])]
+    message = sandbox.run(student, [case("threads")]).cases[0][0].message
+    assert "could not start a thread: process limit" in message, message
+
+
+# -- what comes back: size limits, malformed messages ---------------------------------------------
+
+ATTACKS = '''
+import json, os, stat
+import numpy as np
+
+def _pipes():
+    return [fd for fd in range(3, 64) if _writable_fifo(fd)]
+
+def _writable_fifo(fd):
+    try:
+        import fcntl
+        return stat.S_ISFIFO(os.fstat(fd).st_mode) and fcntl.fcntl(fd, fcntl.F_GETFL) & os.O_WRONLY
+    except OSError:
+        return False
+
+def _send(data):
+    for fd in _pipes():
+        view = memoryview(data)
+        while view:
+            view = view[os.write(fd, view):]
+
+def huge_array():
+    return np.zeros(int(1e8))
+
+def huge_nesting():
+    row = list(range(100_000))
+    return [row] * 1000
+
+def raw_huge_line():
+    _send(b'{"event":"result","status":"ok","value":{"list":[' + b"[]," * 16_000_000 + b"[]]}}\\n")
+    return 0
+
+def raw_deep_line():
+    _send(b"[" * 1_000_000 + b"\\n")
+    return 0
+
+def raw_bad_value():
+    _send(b'{"event":"result","status":"ok","value":{"array":[1,2,3],"shape":[7,7]}}\\n'
+          b'{"event":"case_done"}\\n')
+    return 0  # the last case: its own result comes too late to be read
+
+def raw_spaces():
+    _send(b" " * (4 << 20))
+    return 0
+
+def double(x):
+    return 2 * x
+'''
+
+PROBE = f'''
+import json, resource, sys
+sys.path.insert(0, {str(REPO_ROOT)!r})
+from autograder.sandbox import wire
+from autograder.sandbox.session import Sandbox
+student = [{{"cell": 0, "line": 1, "names": [], "source": {ATTACKS!r}}}]
+names = ["huge_array", "huge_nesting", "raw_huge_line", "raw_deep_line", "raw_spaces", "raw_bad_value"]
+cases = [{{"calls": [{{"function": n, "args": []}}], "timeout": 30}} for n in names]
+with Sandbox() as sb:
+    batch = sb.run(student, cases)
+    after = sb.run(student, [{{"calls": [{{"function": "double", "args": [wire.encode(21)]}}], "timeout": 30}}])
+print(json.dumps({{"peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+                  "results": [[r.status, r.message, r.value if r.status == "ok" else None]
+                              for c in batch.cases + after.cases for r in c]}}))
+'''
+
+
+def test_huge_or_malformed_values_cost_their_case_only_and_the_grader_stays_small():
+    run = subprocess.run([sys.executable, "-c", PROBE], capture_output=True, text=True, timeout=600,
+                         cwd=REPO_ROOT)
+    report = json.loads(run.stdout.strip().splitlines()[-1])
+    statuses = [r[0] for r in report["results"]]
+    assert statuses[:2] == ["error", "error"] and "too large to check" in report["results"][0][1]
+    assert statuses[2:6] == ["crashed", "crashed", "crashed", "error"], report["results"]
+    assert "size limit" in report["results"][2][1] and "size limit" in report["results"][4][1]
+    assert "not JSON" in report["results"][3][1]
+    assert "cannot be checked" in report["results"][5][1]
+    assert report["results"][6] == ["ok", "", 42]
+    # Importing numpy and the grader's sandbox takes about 40 MB; the attacks add little.
+    assert report["peak_mb"] < 150, report["peak_mb"]
+
+
+# -- the reference's source never reaches a worker ----------------------------------------------
+
+HUNTER = [chunk('''
+    import gc, io, os, sys
+
+    MARKERS = ("def " + "hamiltonian(", "def " + "single_shooting(", "def " + "unicycle_dynamics(")
+
+    def look(value, where, found, seen, depth=0):
+        if id(value) in seen or depth > 6:
+            return
+        seen.add(id(value))
+        if isinstance(value, (bytes, bytearray, memoryview)):
+            value = bytes(value).decode("latin-1")
+        if isinstance(value, str):
+            found.extend(f"{where}: {m}" for m in MARKERS if m in value)
+        elif isinstance(value, dict):
+            for v in list(value.values()):
+                look(v, where, found, seen, depth + 1)
+        elif isinstance(value, (list, tuple, set, frozenset)):
+            for v in list(value):
+                look(v, where, found, seen, depth + 1)
+    ''', ["gc", "io", "os", "sys", "MARKERS", "look"]), chunk('''
+    class Hunt:
+        """Runs while the definitions load: looks for the reference's source wherever it can."""
+        found, seen = [], {id(MARKERS), *map(id, MARKERS)}  # not its own markers
+        frame = sys._getframe()
+        while frame is not None:
+            look(frame.f_locals, f"frame {frame.f_code.co_name}", found, seen)
+            frame = frame.f_back
+        for obj in gc.get_objects():
+            if isinstance(obj, (dict, list, tuple)):
+                look(obj, type(obj).__name__, found, seen)
+            elif isinstance(obj, io.BufferedReader):  # a buffered stream: what it holds
+                try:
+                    os.set_blocking(obj.fileno(), False)
+                    look(obj.peek(1 << 20) or b"", "stream", found, seen)
+                except Exception:
+                    pass
+                finally:
+                    try:
+                        os.set_blocking(obj.fileno(), True)
+                    except Exception:
+                        pass
+
+    def found():
+        return Hunt.found
+    ''', ["Hunt", "found"], cell=1)]
+
+
+def test_no_reference_source_is_reachable_while_definitions_load(sandbox):
+    reference = reference_chunks(UNICYCLE, {"hamiltonian", "unicycle_dynamics"})
+    batch = sandbox.run(HUNTER, [case("found")], reference=reference, from_reference=["hamiltonian"],
+                        given=given_chunks(UNICYCLE))
+    assert not batch.load_problems and batch.cases[0][0].status == "ok", batch.cases[0][0].message
+    assert batch.cases[0][0].value == []
+
+
+def test_reference_functions_keep_their_filename_and_run(sandbox):
+    student = [chunk('''
+        def probe(x):
+            return [hamiltonian.__code__.co_filename, float(hamiltonian(x, x, [1.0, 2.0]))]
+        ''', ["probe"])]
+    reference = reference_chunks(UNICYCLE, {"hamiltonian", "unicycle_dynamics"})
+    batch = sandbox.run(student, [case("probe", [0.0, 0.0, 0.0])], reference=reference,
+                        from_reference=["hamiltonian"])
+    assert batch.cases[0][0].value == ["<reference>", 0.25 + 5.0]
+
+
+# -- given code brings its own imports -------------------------------------------------------------
+
+@pytest.mark.parametrize("imports", ["", "import numpy\nnp = 3\n"], ids=["no_numpy", "np_shadowed"])
+def test_given_code_runs_with_its_own_imports_whatever_the_student_imported(imports, sandbox, tmp_path):
+    nb = solve_notebook(UNICYCLE)
+    header = next(c for c in nb.cells if c.cell_type == "code" and "import numpy as np" in c.source)
+    header.source = header.source.replace("import numpy as np\n", imports)
+    path = tmp_path / UNICYCLE.filename
+    nbformat.write(nb, path)
+    result = grade_notebook(UNICYCLE, path, sandbox)
+    chain = {full_name(UNICYCLE, t) for t in hidden_tests(UNICYCLE.stem) if not t.isolated}
+    outputs = {t.name: t.output for t in result.tests if t.name in chain}
+    assert outputs and all("Passed." in text for text in outputs.values()), outputs
