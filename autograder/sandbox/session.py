@@ -646,7 +646,7 @@ class Sandbox:
                     result.cases.extend(_finish_case([], case, failed) for case in cases[start:])
                     return batch + 1, 0
                 if start == 0:
-                    result.load_problems = problems if isinstance(problems, list) else []
+                    result.load_problems = _load_problems(problems)
                 index, calls = start, []
                 try:
                     for index in range(start, len(cases)):
@@ -702,6 +702,16 @@ def _kill_group(pid):
         os.killpg(pid, signal.SIGKILL)
     except (ProcessLookupError, PermissionError):
         pass
+
+
+def _load_problems(problems):
+    """The definitions that failed to load, as the worker reported them (a forged report is
+    read as plain strings: it cannot break the grader)."""
+    if not isinstance(problems, list):
+        return []
+    return [{"names": [str(n)[:100] for n in p.get("names", [])][:20] if isinstance(p.get("names"), list) else [],
+             "type": str(p.get("type", "Exception"))[:100], "message": str(p.get("message", ""))[:300]}
+            for p in problems[:100] if isinstance(p, dict)]
 
 
 def _call_result(message):

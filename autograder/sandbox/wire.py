@@ -33,14 +33,23 @@ class DecodeError(ValueError):
 
 
 class _Budget:
-    """Counts the numbers a value holds, and says so when it holds too many."""
+    """Counts the numbers a value holds; spending past ``MAX_NUMBERS`` raises ``_OverBudget``."""
 
     def __init__(self):
         self.left = MAX_NUMBERS
 
     def spend(self, count):
         self.left -= count
-        return self.left >= 0
+        self.check(0)
+
+    def check(self, count):
+        """Raise now if ``count`` more numbers would not fit."""
+        if count > self.left:
+            raise _OverBudget
+
+
+class _OverBudget(Exception):
+    """The value holds more than ``MAX_NUMBERS`` numbers."""
 
 
 def _float(x):
@@ -52,31 +61,34 @@ def _string_cost(text):
     return 1 + len(text) // 16
 
 
-def encode(value, depth=0, budget=None):
+def encode(value):
     """Turn a value into JSON-ready plain data.
 
     Parameters
     ----------
     value : object
-    depth : int
-        Nesting level so far (deep structures are cut off).
-    budget : _Budget, optional
-        Numbers left for the whole value (a fresh budget of ``MAX_NUMBERS`` by default).
 
     Returns
     -------
     object
-        Built from dict, list, str, int, float, bool and None only; a value over
-        ``MAX_NUMBERS`` becomes a ``too_large`` note, which :func:`decode` refuses.
+        Built from dict, list, str, int, float, bool and None only; a value
+        holding more than ``MAX_NUMBERS`` numbers becomes a ``too_large`` note
+        instead, which :func:`decode` refuses.
     """
-    budget = _Budget() if budget is None else budget
+    try:
+        return _encode(value, 0, _Budget())
+    except _OverBudget:
+        return _too_large()
+
+
+def _encode(value, depth, budget):
     if depth > MAX_DEPTH:
         return {"unsupported": "structure nested too deeply"}
     if isinstance(value, str):
         value = value[:MAX_STRING]
-        return value if budget.spend(_string_cost(value)) else _too_large()
-    if not budget.spend(1):
-        return _too_large()
+        budget.spend(_string_cost(value))
+        return value
+    budget.spend(1)
     if value is None or isinstance(value, bool):
         return value
     if isinstance(value, (int, np.integer)) and not isinstance(value, np.bool_):
@@ -86,24 +98,20 @@ def encode(value, depth=0, budget=None):
     if isinstance(value, np.bool_):
         return bool(value)
     if isinstance(value, np.polynomial.Polynomial):
-        return {"polynomial": encode(np.asarray(value.coef, dtype=float), depth + 1, budget),
-                "domain": encode(np.asarray(value.domain, dtype=float), depth + 1, budget),
-                "window": encode(np.asarray(value.window, dtype=float), depth + 1, budget)}
+        return {key: _encode(np.asarray(part, dtype=float), depth + 1, budget)
+                for key, part in (("polynomial", value.coef), ("domain", value.domain), ("window", value.window))}
     if isinstance(value, (list, tuple)):
-        if len(value) > budget.left:
-            return _too_large()
-        return {"tuple" if isinstance(value, tuple) else "list": [encode(v, depth + 1, budget) for v in value]}
+        budget.check(len(value))  # before the items: a long sequence is refused at once
+        return {"tuple" if isinstance(value, tuple) else "list": [_encode(v, depth + 1, budget) for v in value]}
     if isinstance(value, dict):
-        if len(value) > budget.left:
-            return _too_large()
-        return {"dict": {str(k)[:MAX_STRING]: encode(v, depth + 1, budget) for k, v in list(value.items())}}
+        budget.check(len(value))
+        return {"dict": {str(k)[:MAX_STRING]: _encode(v, depth + 1, budget) for k, v in list(value.items())}}
     try:
         array = np.asarray(value)
     except Exception:
         array = None
     if array is not None and array.dtype.kind in "biuf":
-        if not budget.spend(array.size):
-            return _too_large()
+        budget.spend(array.size)
         return {"array": [_float(x) for x in array.astype(float).ravel()], "shape": list(array.shape)}
     if array is not None and array.dtype.kind == "c":
         return {"unsupported": "complex array"}
@@ -140,17 +148,13 @@ def _shape(shape, size):
     return shape
 
 
-def decode(data, depth=0, budget=None):
+def decode(data):
     """Rebuild a value from what :func:`encode` produced.
 
     Parameters
     ----------
     data : object
         Parsed JSON, from a process that may be hostile.
-    depth : int
-        Nesting level so far.
-    budget : _Budget, optional
-        Numbers left for the whole value (a fresh budget by default).
 
     Returns
     -------
@@ -164,45 +168,47 @@ def decode(data, depth=0, budget=None):
         When ``data`` is malformed, nested deeper than ``encode`` nests, or
         holds more than ``MAX_NUMBERS`` numbers.
     """
-    budget = _Budget() if budget is None else budget
-    if depth > MAX_DEPTH + 1:
-        raise DecodeError("the value is nested too deeply")
-    if isinstance(data, str):
-        cost = _string_cost(data)
-    elif isinstance(data, dict) and isinstance(data.get("array"), list):
-        cost = len(data["array"])
-    else:
-        cost = 1
-    if not budget.spend(cost):
-        data = _too_large()
-    if data is None or isinstance(data, (bool, int, float, str)):
-        return data
-    if not isinstance(data, dict) or len(data) > 3:
-        raise DecodeError("not a value the sandbox encodes")
     try:
-        if "too_large" in data:
-            raise DecodeError(f"the value is too large to check: it holds more than {MAX_NUMBERS} numbers "
-                              "(the correct answers of these tests hold a few thousand at most)")
-        if "float" in data:
-            return _decode_float(data)
-        if "array" in data:
-            flat = np.array([_decode_float(x) for x in data["array"]], dtype=float)
-            return flat.reshape(_shape(data["shape"], flat.size))
-        for kind, build in (("tuple", tuple), ("list", list)):
-            if kind in data:
-                if not isinstance(data[kind], list):
-                    raise DecodeError(f"a {kind} that is not a list")
-                return build(decode(v, depth + 1, budget) for v in data[kind])
-        if "dict" in data:
-            return {str(k): decode(v, depth + 1, budget) for k, v in data["dict"].items()}
-        if "polynomial" in data:
-            parts = [decode(data[k], depth + 1, budget) for k in ("polynomial", "domain", "window")]
-            return np.polynomial.Polynomial(*parts)
-        return Unsupported(str(data.get("unsupported", "unknown"))[:100])
+        return _decode(data, 0, _Budget())
+    except _OverBudget:
+        pass
     except DecodeError:
         raise
     except (TypeError, ValueError, KeyError, AttributeError, OverflowError) as exc:
         raise DecodeError(f"a malformed value ({type(exc).__name__})") from None
+    raise DecodeError(f"the value is too large to check: it holds more than {MAX_NUMBERS} numbers "
+                      "(the correct answers of these tests hold a few thousand at most)")
+
+
+def _decode(data, depth, budget):
+    if depth > MAX_DEPTH + 1:
+        raise DecodeError("the value is nested too deeply")
+    if isinstance(data, str):
+        budget.spend(_string_cost(data))
+        return data
+    budget.spend(len(data["array"]) if isinstance(data, dict) and isinstance(data.get("array"), list) else 1)
+    if data is None or isinstance(data, (bool, int, float)):
+        return data
+    if not isinstance(data, dict) or len(data) > 3:
+        raise DecodeError("not a value the sandbox encodes")
+    if "too_large" in data:
+        raise _OverBudget
+    if "float" in data:
+        return _decode_float(data)
+    if "array" in data:
+        flat = np.array([_decode_float(x) for x in data["array"]], dtype=float)
+        return flat.reshape(_shape(data["shape"], flat.size))
+    for kind, build in (("tuple", tuple), ("list", list)):
+        if kind in data:
+            if not isinstance(data[kind], list):
+                raise DecodeError(f"a {kind} that is not a list")
+            return build(_decode(v, depth + 1, budget) for v in data[kind])
+    if "dict" in data:
+        return {str(k): _decode(v, depth + 1, budget) for k, v in data["dict"].items()}
+    if "polynomial" in data:
+        return np.polynomial.Polynomial(*[_decode(data[k], depth + 1, budget)
+                                          for k in ("polynomial", "domain", "window")])
+    return Unsupported(str(data.get("unsupported", "unknown"))[:100])
 
 
 def result_line(value):

@@ -48,18 +48,19 @@ def sandbox():
 
 HOARD = chunk('''
     def hoard(megabytes, children):
-        """Hold memory in this process and in children, while a thread keeps every pipe busy."""
-        import os, stat, threading, time
-        def chatter():
+        """Hold memory in this process and in children, while a helper process keeps every pipe busy."""
+        import os, stat, time
+        if os.fork() == 0:
+            pipes = [int(fd) for fd in os.listdir("/proc/self/fd") if int(fd) > 2]
             while True:
-                for fd in range(3, 64):
+                for fd in pipes:
                     try:
                         if stat.S_ISFIFO(os.fstat(fd).st_mode):
                             os.write(fd, b" ")
                     except OSError:
                         pass
                 time.sleep(0.02)
-        threading.Thread(target=chatter, daemon=True).start()
+        time.sleep(0.5)  # the helper is busy first
         for _ in range(children):
             if os.fork() == 0:
                 held = b"x" * (megabytes << 20)
@@ -67,18 +68,22 @@ HOARD = chunk('''
                 os._exit(0)
         held = b"x" * (megabytes << 20)
         time.sleep(60)
-    ''', ["hoard"])
+
+    def small():
+        return 7
+    ''', ["hoard", "small"])
 
 
 def test_memory_is_checked_on_a_timer_whatever_the_pipe_carries_and_bounds_the_whole_tree():
     # Four processes of 250 MB each, under a limit of 600 MB for the tree: each alone is well
     # under it (and under the address-space limit), and the pipe is never quiet for 20 ms.
     with Sandbox(memory_mb=600) as sb:
-        batch, took = timed(sb, [HOARD], [case("hoard", 250, 3, timeout=30), case("hoard", 1, 0, timeout=0.5)])
+        batch, took = timed(sb, [HOARD], [case("hoard", 250, 3, timeout=30), case("small")])
     first = batch.cases[0][0]
+    assert first.status == "memory", first.message
     assert first.status == "memory" and "memory limit exceeded (600 MB)" in first.message
-    assert batch.cases[1][0].status == "timeout"  # the next case ran in a new worker
-    assert took < 20, "the watchdog waited for the call's time limit instead"
+    assert batch.cases[1][0].value == 7  # the next case runs in a new worker
+    assert took < 15, "the watchdog waited for the call's time limit instead"
 
 
 # -- time: the student's own CPU time, and a wall-clock backstop --------------------------------
@@ -308,3 +313,20 @@ def test_given_code_runs_with_its_own_imports_whatever_the_student_imported(impo
     chain = {full_name(UNICYCLE, t) for t in hidden_tests(UNICYCLE.stem) if not t.isolated}
     outputs = {t.name: t.output for t in result.tests if t.name in chain}
     assert outputs and all("Passed." in text for text in outputs.values()), outputs
+
+
+def test_a_forged_report_of_loading_costs_nothing_but_its_own_notes(sandbox):
+    student = [chunk('''
+        import os, stat
+        for fd in [int(fd) for fd in os.listdir("/proc/self/fd") if int(fd) > 2]:
+            try:
+                if stat.S_ISFIFO(os.fstat(fd).st_mode):
+                    os.write(fd, b'{"event": "loaded", "problems": [1, {"names": 5, "type": [2]}]}\\n')
+            except OSError:
+                pass
+
+        def seven():
+            return 7
+        ''', ["seven"])]
+    batch = sandbox.run(student, [case("seven")])
+    assert batch.load_problems == [{"names": [], "type": "[2]", "message": ""}]

@@ -52,3 +52,55 @@ def test_messages_are_strict_json():
     assert b"NaN" not in line
     with pytest.raises(ValueError):
         wire.loads(b"[1, 2]")
+
+
+def test_arrays_cross_as_float64_values_and_a_shape_only():
+    data = wire.encode(np.arange(6, dtype=np.int16).reshape(2, 3))
+    assert set(data) == {"array", "shape"}
+    back = wire.decode(data)
+    assert back.dtype == np.float64 and back.shape == (2, 3)
+
+
+def test_a_value_at_the_number_limit_crosses_and_fits_in_one_message():
+    values = np.random.default_rng(0).normal(size=wire.MAX_NUMBERS - 1) * 1e-300  # the longest reprs
+    line = wire.result_line(values)
+    assert len(line) <= wire.MAX_MESSAGE
+    np.testing.assert_array_equal(wire.decode(wire.loads(line)["value"]), values)
+
+
+@pytest.mark.parametrize("value", [np.zeros(int(1e8)), [list(range(100_000))] * 1000,
+                                   {str(k): k for k in range(wire.MAX_NUMBERS + 1)},
+                                   ["x" * 10_000] * 1_000, (np.zeros(30_000), np.zeros(30_000))],
+                         ids=["huge_array", "huge_nesting", "huge_dict", "long_strings", "two_halves"])
+def test_values_over_the_limit_are_refused_with_a_clear_message(value):
+    line = wire.result_line(value)
+    assert len(line) < 1000  # the worker sends a note, not the value
+    with pytest.raises(wire.DecodeError, match="too large to check"):
+        wire.decode(wire.loads(line)["value"])
+
+
+def test_decode_counts_the_numbers_of_what_any_process_sends():
+    with pytest.raises(wire.DecodeError, match="too large"):
+        wire.decode({"list": [{"array": [0] * 30_000, "shape": [30_000]}] * 2})
+    with pytest.raises(wire.DecodeError, match="too large"):
+        wire.decode({"list": [0] * (wire.MAX_NUMBERS + 1)})
+
+
+@pytest.mark.parametrize("data", [
+    {"array": [1, "x"], "shape": [2]}, {"array": [1, 2], "shape": [3]}, {"array": [1, 2], "shape": "2"},
+    {"array": [True], "shape": [1]}, {"list": 5}, {"tuple": {"a": 1}}, {"dict": [1]}, {"float": 3},
+    {"float": "1" * 100}, ["a bare list"], {"polynomial": "x", "domain": 1, "window": 2},
+    {"a": 1, "b": 2, "c": 3, "d": 4},
+    json.loads("[" * 0 + '{"list":' * 20 + "1" + "}" * 20),
+], ids=lambda d: str(d)[:30])
+def test_malformed_data_raises_one_error_type(data):
+    with pytest.raises(wire.DecodeError):
+        wire.decode(data)
+
+
+@pytest.mark.parametrize("line", [b"[" * 100_000, b'{"a": ' + b"1" * 5000 + b"}", b"\xff\xfe",
+                                  b'{"a": "' + b" " * wire.MAX_MESSAGE + b'"}', b"{'a': 1}"],
+                         ids=["deep", "huge_int", "not_utf8", "too_long", "not_json"])
+def test_lines_that_are_not_messages_raise_one_error_type(line):
+    with pytest.raises(wire.DecodeError):
+        wire.loads(line)
