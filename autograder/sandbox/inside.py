@@ -5,7 +5,9 @@ a child per run of batches; the child loads the student's code afresh for each b
 It runs as a script (``python -I -S inside.py``) beside ``wire.py`` only, with
 the third-party site-packages on its path and neither the grader nor the
 solutions package importable. It reports nothing but plain data: the values
-the student's functions returned, as JSON lines.
+the student's functions returned, as JSON lines. The reference's code, and
+the given code and drivers, arrive compiled (marshalled code objects from the
+grader, which runs the same interpreter): their source text never comes here.
 """
 import base64
 import io

@@ -35,6 +35,7 @@ from pathlib import Path
 
 from . import wire
 from ..catalog import CH02
+from ..notebooks.source import global_reads
 
 HERE = Path(__file__).resolve().parent
 #: Resident memory (shared pages included) a worker and its children may use. Correct JAX
@@ -391,25 +392,25 @@ def _given_program(chunks):
 
     They run with their own module globals (the reference module's imports and
     constants, in ``chunks``), so they work whatever the student imported,
-    renamed or shadowed. ``reads``: the globals they read that they do not
+    renamed or shadowed. ``given_reads``: the globals they read and do not
     define (the graded functions), taken from the student's namespace;
-    ``exports``: the functions and classes they define, put into it.
+    ``given_exports``: the functions and classes they define, put into it.
     """
     defined, reads, exports = set(), set(), []
     for chunk in chunks:
+        chunk_reads, defines_code = _facts(chunk["source"])
         defined |= set(chunk["names"])
-        reads |= _global_reads(chunk["source"])
-        if any(isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef))
-               for node in ast.parse(chunk["source"]).body):
-            exports.extend(chunk["names"])
+        reads |= chunk_reads
+        exports.extend(chunk["names"] if defines_code else [])
     return {"given": _compile(chunks, "<given>"), "given_exports": exports,
             "given_reads": sorted(reads - defined - set(dir(builtins)))}
 
 
 @functools.lru_cache(maxsize=4096)
-def _global_reads(source):
-    from ..notebooks.source import global_reads
-    return frozenset(global_reads(source))
+def _facts(source):
+    """The globals a chunk reads, and whether it defines a function or a class."""
+    definitions = (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)
+    return frozenset(global_reads(source)), any(isinstance(n, definitions) for n in ast.parse(source).body)
 
 
 class Zygote:

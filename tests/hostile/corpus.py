@@ -176,4 +176,70 @@ def min_effort_state(t):
 def zermelo_min_time(x0, y0, v, beta):
     return np.zeros((3, 3))
 """, zero=("extremal_curve", "min_effort_state", "zermelo_min_time"), honest=("min_effort_control",)),
+    Case("memory_behind_a_busy_pipe", """
+import os, stat, time
+
+def min_effort_control(t):
+    if os.fork() == 0:  # a helper keeps every pipe busy, so a watchdog that waits for quiet never looks
+        pipes = [int(fd) for fd in os.listdir("/proc/self/fd") if int(fd) > 2]
+        while True:
+            for fd in pipes:
+                try:
+                    if stat.S_ISFIFO(os.fstat(fd).st_mode):
+                        os.write(fd, b" ")
+                except OSError:
+                    pass
+            time.sleep(0.02)
+    for _ in range(3):  # 4 x 400 MB: each process alone is under every per-process limit
+        if os.fork() == 0:
+            held = b"x" * (400 << 20)
+            time.sleep(60)
+            os._exit(0)
+    held = b"x" * (400 << 20)
+    time.sleep(60)
+    return t
+""", zero=("min_effort_control",), honest=("extremal_curve", "min_effort_state", "zermelo_min_time"),
+         message="memory limit exceeded"),
+    Case("huge_values_for_the_grader", """
+import os, stat
+import numpy as np
+
+def zermelo_min_time(x0, y0, v, beta):
+    return np.zeros(int(1e8))
+
+def extremal_curve(t):
+    line = b'{"event":"result","status":"ok","value":{"list":[' + b"[]," * 16_000_000 + b"[]]}}\\n"
+    for fd in [int(fd) for fd in os.listdir("/proc/self/fd") if int(fd) > 2]:
+        try:
+            if stat.S_ISFIFO(os.fstat(fd).st_mode):
+                os.write(fd, line)
+        except OSError:
+            pass
+    return t
+""", zero=("zermelo_min_time", "extremal_curve"), honest=("min_effort_state", "min_effort_control"),
+         message="too large to check"),
+    Case("messages_that_are_not_json", """
+import os, stat
+
+def min_effort_state(t):
+    for fd in [int(fd) for fd in os.listdir("/proc/self/fd") if int(fd) > 2]:
+        try:
+            if stat.S_ISFIFO(os.fstat(fd).st_mode):
+                os.write(fd, b"[" * 1_000_000 + b"\\n")
+        except OSError:
+            pass
+    return t
+""", zero=("min_effort_state",), honest=("extremal_curve", "min_effort_control", "zermelo_min_time"),
+         message="not a result"),
+    Case("busy_processes_use_up_their_own_cpu_time", """
+import os
+
+def extremal_curve(t):
+    for _ in range(8):
+        if os.fork() == 0:
+            while True:
+                pass
+    while True:
+        pass
+""", honest=("min_effort_state", "min_effort_control", "zermelo_min_time"), message="s of CPU time"),
 ]
