@@ -176,7 +176,7 @@ def decode(data):
         raise
     except (TypeError, ValueError, KeyError, AttributeError, OverflowError) as exc:
         raise DecodeError(f"a malformed value ({type(exc).__name__})") from None
-    raise DecodeError(f"the value is too large to check: it holds more than {MAX_NUMBERS} numbers "
+    raise DecodeError(f"it holds more than {MAX_NUMBERS} numbers, too many to check "
                       "(the correct answers of these tests hold a few thousand at most)")
 
 

@@ -2,7 +2,6 @@
 their own case only, and nothing of the reference's source in a process that runs student code."""
 import json
 import os
-import resource
 import subprocess
 import sys
 import textwrap
@@ -201,7 +200,7 @@ def double(x):
 '''
 
 PROBE = f'''
-import json, resource, sys
+import json, sys
 sys.path.insert(0, {str(REPO_ROOT)!r})
 from autograder.sandbox import wire
 from autograder.sandbox.session import Sandbox
@@ -211,7 +210,9 @@ cases = [{{"calls": [{{"function": n, "args": []}}], "timeout": 30}} for n in na
 with Sandbox() as sb:
     batch = sb.run(student, cases)
     after = sb.run(student, [{{"calls": [{{"function": "double", "args": [wire.encode(21)]}}], "timeout": 30}}])
-print(json.dumps({{"peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+# The high-water mark of this process's own memory (ru_maxrss would count the forked parent's).
+peak = next(int(line.split()[1]) for line in open("/proc/self/status") if line.startswith("VmHWM"))
+print(json.dumps({{"peak_mb": peak / 1024,
                   "results": [[r.status, r.message, r.value if r.status == "ok" else None]
                               for c in batch.cases + after.cases for r in c]}}))
 '''
@@ -222,14 +223,15 @@ def test_huge_or_malformed_values_cost_their_case_only_and_the_grader_stays_smal
                          cwd=REPO_ROOT)
     report = json.loads(run.stdout.strip().splitlines()[-1])
     statuses = [r[0] for r in report["results"]]
-    assert statuses[:2] == ["error", "error"] and "too large to check" in report["results"][0][1]
+    assert statuses[:2] == ["error", "error"] and "too many to check" in report["results"][0][1]
     assert statuses[2:6] == ["crashed", "crashed", "crashed", "error"], report["results"]
     assert "size limit" in report["results"][2][1] and "size limit" in report["results"][4][1]
     assert "not JSON" in report["results"][3][1]
     assert "cannot be checked" in report["results"][5][1]
     assert report["results"][6] == ["ok", "", 42]
-    # Importing numpy and the grader's sandbox takes about 40 MB; the attacks add little.
-    assert report["peak_mb"] < 150, report["peak_mb"]
+    # Importing numpy and the grader's sandbox takes 30 MB; the attacks add a few MB (the
+    # grader before the limits: 1283 MB, parsing the 48 MB line into 16 million lists).
+    assert report["peak_mb"] < 100, report["peak_mb"]
 
 
 # -- the reference's source never reaches a worker ----------------------------------------------

@@ -75,14 +75,14 @@ def test_a_value_at_the_number_limit_crosses_and_fits_in_one_message():
 def test_values_over_the_limit_are_refused_with_a_clear_message(value):
     line = wire.result_line(value)
     assert len(line) < 1000  # the worker sends a note, not the value
-    with pytest.raises(wire.DecodeError, match="too large to check"):
+    with pytest.raises(wire.DecodeError, match="too many to check"):
         wire.decode(wire.loads(line)["value"])
 
 
 def test_decode_counts_the_numbers_of_what_any_process_sends():
-    with pytest.raises(wire.DecodeError, match="too large"):
+    with pytest.raises(wire.DecodeError, match="too many"):
         wire.decode({"list": [{"array": [0] * 30_000, "shape": [30_000]}] * 2})
-    with pytest.raises(wire.DecodeError, match="too large"):
+    with pytest.raises(wire.DecodeError, match="too many"):
         wire.decode({"list": [0] * (wire.MAX_NUMBERS + 1)})
 
 

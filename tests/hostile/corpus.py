@@ -217,7 +217,7 @@ def extremal_curve(t):
             pass
     return t
 """, zero=("zermelo_min_time", "extremal_curve"), honest=("min_effort_state", "min_effort_control"),
-         message="too large to check"),
+         message="too many to check"),
     Case("messages_that_are_not_json", """
 import os, stat
 
