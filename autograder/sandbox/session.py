@@ -175,6 +175,10 @@ class WallTimeExceeded(TimeoutError):
         self.wall, self.cpu = wall, cpu
 
 
+#: The message of a test that the sandbox itself failed (no student code had run yet).
+INTERNAL = ("the sandbox could not start a worker for this test: an internal error of the grader, "
+            "not a fault of your code (ask for it to be graded again)")
+
 #: What can go wrong while waiting for a worker's message: each costs the case it happens in.
 FAULTS = (TimeoutError, EOFError, ValueError, KeyError, MemoryExceeded)
 
@@ -643,7 +647,8 @@ class Sandbox:
                     problems = lines.next(self.load_timeout).get("problems", [])
                 except FAULTS as exc:
                     # Loading is shared by every case of a batch: when it fails, they all fail.
-                    failed = failure(exc, self.load_timeout, "loading your definitions")
+                    failed = (failure(exc, self.load_timeout, "loading your definitions") if worker is not None
+                              else CallResult("crashed", message=INTERNAL))
                     result.cases.extend(_finish_case([], case, failed) for case in cases[start:])
                     return batch + 1, 0
                 if start == 0:

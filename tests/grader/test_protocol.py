@@ -332,3 +332,16 @@ def test_a_forged_report_of_loading_costs_nothing_but_its_own_notes(sandbox):
         ''', ["seven"])]
     batch = sandbox.run(student, [case("seven")])
     assert batch.load_problems == [{"names": [], "type": "[2]", "message": ""}]
+
+
+def test_a_worker_that_never_starts_is_reported_as_the_graders_fault(monkeypatch):
+    with Sandbox() as sb:
+        fork = sb.zygote.fork
+
+        def silent_fork():
+            pid, payload_w, results_r, output_r = fork()
+            os.kill(pid, 9)  # the keeper dies before it reports its worker
+            return pid, payload_w, results_r, output_r
+        monkeypatch.setattr(sb.zygote, "fork", silent_fork)
+        batch = sb.run([chunk("def seven():\n    return 7\n", ["seven"])], [case("seven")])
+    assert batch.cases[0][0].message == session.INTERNAL
