@@ -60,10 +60,14 @@ def reference_chunks(notebook, names):
     -------
     list of dict
     """
-    if not names:
-        return []
+    return list(_chunks(notebook, frozenset(names))) if names else []
+
+
+@functools.lru_cache(maxsize=None)
+def _chunks(notebook, names):
+    """Extracting parses the whole module and every statement's names: once per set of names."""
     cells = [CodeCell(index=0, source=module_source(notebook.reference))]
-    return [c.as_dict() for c in extract_definitions(cells, only=set(names)).chunks]
+    return tuple(c.as_dict() for c in extract_definitions(cells, only=set(names)).chunks)
 
 
 def given_chunks(notebook, drivers=()):
