@@ -174,7 +174,8 @@ def test_whole_chain_is_a_line_of_its_own(tmp_path):
     assert "whole chain (your functions together)" in feedback.student_page("s", [result])
     document = {"score": 0, "tests": [{"name": t.name, "score": t.score, "max_score": t.max_score}
                                       for t in result.tests]}
-    assert "<td>unicycle_optimal_control</td><td>whole_chain</td><td>0/1</td>" in feedback.class_page([("s", document)])
+    row = "<td>unicycle_optimal_control</td><td>whole_chain</td><td>0/1</td>"
+    assert row in feedback.class_page([("s", document)], {"s": "s"})
 
 
 def honest_mistake(what):

@@ -16,8 +16,6 @@ solver stays there (measured: within 2e-5 for SLSQP and trust-constr, in
 collocation, shooting and a u = u_max sin(w) parametrisation; 5.1e-3 with the
 course's 1e-3 loosening); one that ignores its guess returns the other.
 """
-import functools
-
 import numpy as np
 
 from solutions import zermelos_problem as ref
@@ -39,9 +37,8 @@ def _straight_line_guess(N):
     return np.concatenate([ref.M * s, ref.l * s, np.full(N, 0.7)])
 
 
-@functools.lru_cache(maxsize=None)
-def _loosened_optimum(setting):
-    return ref.loosened_optimal_cost(*setting, SLACK)
+# The reference's work, done once here rather than inside a check's time budget (0.15 s).
+_LOOSENED_OPTIMUM = {setting: ref.loosened_optimal_cost(*setting, SLACK) for setting in SETTINGS}
 
 
 def _grade_trajectory(x, y, u, setting, optimum, start=None):
@@ -60,7 +57,7 @@ def _grade_trajectory(x, y, u, setting, optimum, start=None):
     note = ""
     used = max(report["state_bounds"], report["control_bounds"])
     if used > FEASIBLE:
-        optimum = _loosened_optimum(setting)
+        optimum = _LOOSENED_OPTIMUM[setting]
         note = (f"note: bounds exceeded by up to {used:.1e}, within the {SLACK:g} allowed (the course's "
                 f"loosening); the cost is compared with the optimum of the loosened problem")
     excess = (report["cost"] - optimum) / optimum
