@@ -510,7 +510,7 @@ class Zygote:
         self.home = Path(tempfile.mkdtemp(prefix="ch02-zygote-"))
         self.code_dir = self.home / "code"
         self.code_dir.mkdir()
-        for name in ("inside.py", "wire.py", "confine.py"):
+        for name in ("inside.py", "calls.py", "wire.py", "confine.py"):
             shutil.copy2(HERE / name, self.code_dir / name)
         shutil.copy2(CH02 / "utils.py", self.code_dir / "utils.py")
         self.process = self.control = None

@@ -11,7 +11,7 @@ from .pictures import draw_all
 from .spec import WHOLE_CHAIN, Result, Score
 
 #: How the sandbox's error report marks an error raised inside reference code that stood in
-#: for the student's other functions (``_student_frame`` in sandbox/inside.py writes it).
+#: for the student's other functions (``student_frame`` in sandbox/calls.py writes it).
 IN_REFERENCE = "inside the reference code"
 
 

@@ -135,7 +135,9 @@ def test_a_call_starved_by_a_neighbour_still_passes(sandbox):
             process.wait()
     result = batch.cases[0][0]
     assert result.status == "ok", result.message
-    assert result.value > 2, "the hogs did not slow the call: the test proves nothing"
+    # 1 s of CPU time took more than 1.5 s: the hogs did slow it (to half of CPU 0 under the
+    # kernel's autogroups, since the worker has a session of its own; to a quarter without them)
+    assert result.value > 1.5, "the hogs did not slow the call: the test proves nothing"
 
 
 def test_a_thread_the_process_limit_refuses_is_named_as_such(sandbox):

@@ -1,0 +1,172 @@
+"""Loading a student's code and running its calls: what every process that runs student code does.
+
+Standard library and ``wire`` only, and nothing of confinement, so that the
+sandbox's workers (``inside.py``) and the student's self-check (a plain child
+process, on any system) run student code the same way. Trusted chunks (the
+reference, the given code and drivers) may arrive as compiled code objects.
+"""
+import base64
+import json
+import marshal
+import sys
+import traceback
+import warnings
+
+import wire
+
+_FAILED = object()
+
+
+def serve(student_chunks, stream, send):
+    """Run batches read one JSON line at a time from ``stream``: the grader sends the next one
+    (and the reference code it needs, compiled) only when the previous one is done.
+
+    Parameters
+    ----------
+    student_chunks : list of dict
+        The student's chunks (``cell``, ``line``, ``names``, ``source``), loaded afresh per batch.
+    stream : binary file
+        Batch messages: ``cases``, and optionally ``reference``, ``from_reference``, ``given``,
+        ``given_reads``, ``given_exports``.
+    send : callable
+        Sends one message (a dict, or a line of bytes already encoded).
+    """
+    reference = {"__name__": "reference"}
+    settings = process_settings()
+    while True:
+        line = stream.readline()
+        if not line:
+            break
+        restore(settings)  # what one batch's calls changed there, the next batch does not inherit
+        group = json.loads(line)
+        del line
+        load(group.pop("reference", []), reference, "<reference>")
+        student = {"__name__": "__main__"}  # afresh: names taken from the reference before are the student's again
+        problems = load(student_chunks, student, "<cell {cell}>")
+        for name in group.get("from_reference", []):
+            if name in reference:
+                student[name] = reference[name]
+        load_given(group, student)
+        send({"event": "loaded", "problems": problems})
+        run_cases(group["cases"], student, send)
+
+
+def describe(exc):
+    """Exception type and a one-line message, short."""
+    if isinstance(exc, MemoryError):
+        return {"type": "MemoryError", "message": "memory limit exceeded"}
+    try:
+        text = str(exc).strip().splitlines()
+    except BaseException:  # a hostile __str__
+        text = ["(the exception's message could not be read)"]
+    return {"type": type(exc).__name__[:100], "message": (text[0] if text else "")[:300]}
+
+
+def student_frame(exc):
+    """Where in the student's code the exception was raised (cell and line), if there; first, when
+    it was raised further in, inside reference code (the grader's run.py reads these words)."""
+    frames = traceback.extract_tb(exc.__traceback__)
+    for depth in range(len(frames) - 1, -1, -1):
+        if frames[depth].filename.startswith("<cell"):
+            where = f"{frames[depth].filename[1:-1]}, line {frames[depth].lineno}"
+            if any(frame.filename == "<reference>" for frame in frames[depth + 1:]):
+                return "inside the reference code standing in for your other functions, called from " + where
+            return where
+    return None
+
+
+def load(chunks, namespace, filename):
+    """Run chunks in a namespace: the student's from source, trusted ones from their compiled code."""
+    problems = []
+    for chunk in chunks:
+        try:
+            if "code" in chunk:  # compiled by the grader: no source text comes here
+                code = marshal.loads(base64.b64decode(chunk["code"]))
+            else:
+                code = compile("\n" * (chunk["line"] - 1) + chunk["source"],
+                               filename.format(cell=chunk["cell"] + 1), "exec")
+            exec(code, namespace)
+        except BaseException as exc:  # SystemExit too: a definition must not end the batch
+            problems.append({"names": chunk["names"], **describe(exc)})
+    return problems
+
+
+class Skipped(Exception):
+    """An argument is the result of an earlier call that failed."""
+
+
+def resolve(arg, results):
+    """An argument: plain data, or (part of) the result of an earlier call of the case."""
+    if isinstance(arg, dict) and "result_of" in arg:
+        value = results[arg["result_of"]]
+        if value is _FAILED:
+            raise Skipped
+        for i in arg.get("item", []):
+            value = value[i]
+        return value
+    return wire.decode(arg)
+
+
+def load_given(group, student):
+    """Run the given code and drivers with module globals of their own (their own imports and
+    constants), the graded names they read bound to the student's, and put what they define
+    into the student's namespace."""
+    given = {"__name__": "given"}
+    for name in group.get("given_reads", []):
+        if name in student:
+            given[name] = student[name]
+    load(group.get("given", []), given, "<given>")
+    for name in group.get("given_exports", []):
+        if name in given:
+            student[name] = given[name]
+
+
+def process_settings():
+    """numpy's error handling, the warning filters and jax's flags, as the worker starts."""
+    import numpy
+    jax = sys.modules.get("jax")
+    return numpy.geterr(), list(warnings.filters), dict(jax.config.values) if jax else {}
+
+
+def restore(settings):
+    """Put back numpy's error handling, the warning filters and jax's flags."""
+    import numpy
+    errors, filters, flags = settings
+    numpy.seterr(**errors)
+    warnings.filters[:] = filters
+    if flags:
+        config = sys.modules["jax"].config
+        for name, value in flags.items():
+            if config.values.get(name) != value:
+                try:
+                    config.update(name, value)
+                except Exception:  # a flag that cannot change any more stays as it is
+                    pass
+
+
+def run_cases(cases, student, send):
+    """Run the calls of each case, sending one message per call and one at the end of each case."""
+    for case in cases:
+        results = []
+        for call in case["calls"]:
+            function = student.get(call["function"])
+            if not callable(function):
+                send({"event": "result", "status": "missing"})
+                results.append(_FAILED)
+                continue
+            try:
+                args = [resolve(a, results) for a in call["args"]]
+                kwargs = {k: resolve(v, results) for k, v in call.get("kwargs", {}).items()}
+                value = function(*args, **kwargs)
+                line = wire.result_line(value)  # before the value counts as a result: encoding it may fail
+                results.append(value)
+                send(line)
+            except Skipped:
+                results.append(_FAILED)
+                send({"event": "result", "status": "skipped"})
+            except BaseException as exc:
+                results.append(_FAILED)
+                send({"event": "result", "status": "error", "where": student_frame(exc),
+                      **describe(exc)})
+
+        send({"event": "case_done"})
