@@ -25,6 +25,12 @@ $(VENV)/.installed: pyproject.toml
 test: install
 	MPLBACKEND=Agg $(PY) -m pytest
 
+# Gradescope played from nothing (root, debootstrap; a few minutes): the zip's setup.sh on a
+# fresh Debian, then run_autograder for each submission in a fresh container of that image.
+.PHONY: test-gradescope
+test-gradescope: install
+	MPLBACKEND=Agg $(PY) -m pytest -m container tests/gradescope
+
 grade: install
 	$(PY) -m autograder grade $(SUBMISSIONS) --out $(OUT) $(if $(JOBS),--jobs $(JOBS))
 

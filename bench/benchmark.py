@@ -3,8 +3,11 @@
 Prints, for one complete (solved) submission:
   1. wall time of `python -m autograder grade` on it, next to executing its five
      notebooks with `jupyter nbconvert --execute` (the floor of notebook-running graders);
-  2. wall time of grading 16 copies with --jobs 1 and with --jobs 2;
-  3. peak memory (PSS, and RSS) of the whole process tree while grading one submission.
+  2. wall time of Gradescope's `run_autograder` on it in a fresh container of the image that
+     the zip's setup.sh built (tests/gradescope/container.py: built once, kept in
+     build/gradescope-image/; needs root and debootstrap, else the row says why it is missing);
+  3. wall time of grading 16 copies with --jobs 1 and with --jobs 2;
+  4. peak memory (PSS, and RSS) of the whole process tree while grading one submission.
 
 Usage: .venv/bin/python bench/benchmark.py  (or `make bench`)
 """
@@ -13,29 +16,19 @@ import shutil
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(REPO))
+sys.path[:0] = [str(REPO), str(REPO / "tests" / "gradescope")]
 
 from autograder.assign.solved import build_solved  # noqa: E402
 from autograder.catalog import NOTEBOOKS  # noqa: E402
 from autograder.grade.expected import ensure_expected  # noqa: E402
-from autograder.sandbox.session import process_tree  # noqa: E402
+import container  # noqa: E402
 
 PYTHON = sys.executable
 COPIES = 16
-
-
-def memory_kb(pid):
-    """(PSS, RSS) of one process in kB, zeros when it is gone or unreadable."""
-    try:
-        fields = dict(line.split(":", 1) for line in open(f"/proc/{pid}/smaps_rollup").read().splitlines()[1:])
-        return int(fields["Pss"].split()[0]), int(fields["Rss"].split()[0])
-    except (OSError, KeyError, ValueError):
-        return 0, 0
 
 
 def run(command, sample_memory=False, env=None):
@@ -43,21 +36,21 @@ def run(command, sample_memory=False, env=None):
     started = time.perf_counter()
     process = subprocess.Popen(command, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                                env={**os.environ, **(env or {})})
-    peak = [0, 0]
-    if sample_memory:
-        def sample():
-            while process.poll() is None:
-                totals = [sum(v) for v in zip(*(memory_kb(p) for p in process_tree(process.pid)))] or [0, 0]
-                peak[0], peak[1] = max(peak[0], totals[0]), max(peak[1], totals[1])
-                time.sleep(0.05)
-        sampler = threading.Thread(target=sample)
-        sampler.start()
+    sampler = container.TreeSampler(process) if sample_memory else None
     if process.wait() != 0:
         raise SystemExit(f"failed: {' '.join(map(str, command))}")
     elapsed = time.perf_counter() - started
-    if sample_memory:
+    if sampler:
         sampler.join()
-    return elapsed, peak[0] / 1024, peak[1] / 1024
+    return (elapsed, *(sampler.peak_mb if sampler else (0, 0)))
+
+
+def fresh_container(image, submission, scratch):
+    """run_autograder on a submission folder in a fresh container of ``image``: (seconds, peak PSS MB)."""
+    graded = container.grade(image, {p.name: p.read_bytes() for p in submission.iterdir()}, scratch)
+    if graded.document["score"] != 100:
+        raise SystemExit(f"the solved submission scored {graded.document['score']} in the container")
+    return graded.seconds, graded.peak_pss_mb
 
 
 def main():
@@ -75,10 +68,14 @@ def main():
         # The reference's values are computed once per grader version, not per submission:
         # compute them before timing, as any run after the first finds them.
         ensure_expected()
+        # So is setup.sh's image (built once, kept in build/gradescope-image/); never graded in before.
+        missing = container.unavailable()
+        image = container.cached_image() if missing is None else None
         notebooks = [str(work / "solved" / nb.path) for nb in NOTEBOOKS]
         baseline, _, _ = run([PYTHON, "-m", "jupyter", "nbconvert", "--execute", "--to", "notebook",
                               "--output-dir", str(work / "executed"), *notebooks],
                              env={"MPLBACKEND": "Agg"})
+        gradescope, gradescope_pss = fresh_container(image, one, work / "container") if image else (0, 0)
         grade = [PYTHON, "-m", "autograder", "grade"]
         single, pss, rss = run([*grade, str(one.parent), "--out", str(work / "out1"), "--jobs", "1"],
                                sample_memory=True)
@@ -91,6 +88,9 @@ def main():
         ("one submission: nbconvert --execute of its 5 notebooks", f"{baseline:.1f} s", "baseline"),
         ("one submission: python -m autograder grade", f"{single:.1f} s",
          f"{single / baseline:.2f} x baseline (target <= 0.5)"),
+        ("one submission on a fresh Gradescope container (run_autograder, setup.sh's image)",
+         *((f"{gradescope:.1f} s", f"{gradescope / baseline:.2f} x baseline (target <= 0.3); "
+            f"peak PSS {gradescope_pss:.0f} MB") if image else ("-", f"not measured: {missing}"))),
         (f"{COPIES} submissions, --jobs 1", f"{serial:.1f} s", ""),
         (f"{COPIES} submissions, --jobs 2", f"{parallel:.1f} s",
          f"speed-up {serial / parallel:.2f} (target >= 1.7)"),

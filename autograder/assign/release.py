@@ -64,9 +64,10 @@ check: install
 """
 
 
-def _requirements():
+def requirements(leave_out=("nbconvert",)):
+    """The project's third-party dependencies as a requirements file, but those named in ``leave_out``."""
     project = tomllib.loads((REPO_ROOT / "pyproject.toml").read_text())["project"]
-    return "\n".join(d for d in project["dependencies"] if not d.startswith("nbconvert")) + "\n"
+    return "\n".join(d for d in project["dependencies"] if not d.startswith(leave_out)) + "\n"
 
 
 def _copy(relative, out_dir):
@@ -96,5 +97,5 @@ def build_student_release(out_dir):
     table = "\n".join(f"- `{nb.path}`: " + ", ".join(f"`{f}`" for f in nb.graded) for nb in NOTEBOOKS)
     (out_dir / "README.md").write_text(STUDENT_README.format(table=table))
     (out_dir / "Makefile").write_text(STUDENT_MAKEFILE)
-    (out_dir / "requirements.txt").write_text(_requirements())
+    (out_dir / "requirements.txt").write_text(requirements())
     return sorted(p for p in out_dir.rglob("*") if p.is_file())
