@@ -12,6 +12,7 @@ Prints, for one complete (solved) submission:
 Usage: .venv/bin/python bench/benchmark.py  (or `make bench`)
 """
 import os
+import resource
 import shutil
 import subprocess
 import sys
@@ -31,6 +32,12 @@ PYTHON = sys.executable
 COPIES = 16
 
 
+def cpu_seconds():
+    """CPU time (user and system) of this process's finished descendants so far."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
 def run(command, sample_memory=False, env=None):
     """Wall time of a command and, optionally, the peak PSS and RSS of its process tree (MB)."""
     started = time.perf_counter()
@@ -43,6 +50,14 @@ def run(command, sample_memory=False, env=None):
     if sampler:
         sampler.join()
     return (elapsed, *(sampler.peak_mb if sampler else (0, 0)))
+
+
+def cpu_and_wall(measure, *args, **kwargs):
+    """(CPU seconds of the process tree, then what ``measure`` returns): on a shared machine the
+    CPU time is the steadier figure, and on Gradescope's half CPU the wall time is about twice it."""
+    before = cpu_seconds()
+    result = measure(*args, **kwargs)
+    return (cpu_seconds() - before, *result)
 
 
 def fresh_container(image, submission, scratch):
@@ -72,25 +87,29 @@ def main():
         missing = container.unavailable()
         image = container.cached_image() if missing is None else None
         notebooks = [str(work / "solved" / nb.path) for nb in NOTEBOOKS]
-        baseline, _, _ = run([PYTHON, "-m", "jupyter", "nbconvert", "--execute", "--to", "notebook",
-                              "--output-dir", str(work / "executed"), *notebooks],
-                             env={"MPLBACKEND": "Agg"})
-        gradescope, gradescope_pss = fresh_container(image, one, work / "container") if image else (0, 0)
+        nbconvert = [PYTHON, "-m", "jupyter", "nbconvert", "--execute", "--to", "notebook",
+                     "--output-dir", str(work / "executed"), *notebooks]
+        baseline_cpu, baseline, _, _ = cpu_and_wall(run, nbconvert, env={"MPLBACKEND": "Agg"})
+        gradescope_cpu, gradescope, gradescope_pss = (
+            cpu_and_wall(fresh_container, image, one, work / "container") if image else (0, 0, 0))
         grade = [PYTHON, "-m", "autograder", "grade"]
-        single, pss, rss = run([*grade, str(one.parent), "--out", str(work / "out1"), "--jobs", "1"],
-                               sample_memory=True)
+        single_cpu, single, pss, rss = cpu_and_wall(
+            run, [*grade, str(one.parent), "--out", str(work / "out1"), "--jobs", "1"], sample_memory=True)
         serial, _, _ = run([*grade, str(many), "--out", str(work / "out16a"), "--jobs", "1"])
         parallel, _, _ = run([*grade, str(many), "--out", str(work / "out16b"), "--jobs", "2"])
     finally:
         shutil.rmtree(work, ignore_errors=True)
 
     rows = [
-        ("one submission: nbconvert --execute of its 5 notebooks", f"{baseline:.1f} s", "baseline"),
+        ("one submission: nbconvert --execute of its 5 notebooks", f"{baseline:.1f} s",
+         f"baseline; CPU {baseline_cpu:.1f} s"),
         ("one submission: python -m autograder grade", f"{single:.1f} s",
-         f"{single / baseline:.2f} x baseline (target <= 0.5)"),
+         f"{single / baseline:.2f} x baseline (target <= 0.5); CPU {single_cpu:.1f} s "
+         f"({single_cpu / baseline_cpu:.2f} x)"),
         ("one submission on a fresh Gradescope container (run_autograder, setup.sh's image)",
-         *((f"{gradescope:.1f} s", f"{gradescope / baseline:.2f} x baseline (target <= 0.3); "
-            f"peak PSS {gradescope_pss:.0f} MB") if image else ("-", f"not measured: {missing}"))),
+         *((f"{gradescope:.1f} s", f"{gradescope / baseline:.2f} x baseline (target <= 0.3); CPU "
+            f"{gradescope_cpu:.1f} s ({gradescope_cpu / baseline_cpu:.2f} x); peak PSS {gradescope_pss:.0f} MB")
+           if image else ("-", f"not measured: {missing}"))),
         (f"{COPIES} submissions, --jobs 1", f"{serial:.1f} s", ""),
         (f"{COPIES} submissions, --jobs 2", f"{parallel:.1f} s",
          f"speed-up {serial / parallel:.2f} (target >= 1.7)"),
