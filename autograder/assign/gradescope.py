@@ -80,6 +80,9 @@ export OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 MPLBACKEND=Agg MPLCONFIGDIR="$SO
 "$VENV/bin/python" -m compileall -q autograder solutions
 "$VENV/bin/python" -c 'import matplotlib.pyplot'
 "$VENV/bin/python" -c 'from autograder.grade.expected import ensure_expected; ensure_expected()'
+# For root only (the grader): a worker, unprivileged, could not read it even outside its own
+# mount namespace (a container without the privilege to make one).
+chmod -R go-rwx "$SOURCE"
 echo "setup.sh: done"
 """
 

@@ -51,9 +51,10 @@ def _previous(path):
         return None
 
 
-def grade_one(folder, out_dir):
+def grade_one(folder, out_dir, pictures=True):
     """Grade one student and write their results.json; returns (student, document).
 
+    ``pictures``: draw the feedback page's pictures.
     A failure of the grader itself is recorded in the document (score 0, no
     fingerprint, so the next run tries again) rather than stopping the batch.
     """
@@ -63,7 +64,7 @@ def grade_one(folder, out_dir):
     folder, out_dir = Path(folder), Path(out_dir)
     started = time.monotonic()
     try:
-        notebooks = grade_submission(folder)
+        notebooks = grade_submission(folder, pictures)
         document = results_json(notebooks, fingerprint(folder), time.monotonic() - started)
         page = student_page(folder.name, notebooks)
     except Exception:
@@ -106,20 +107,20 @@ class Progress:
         self.stream.flush()
 
 
-def _graded(folders, out_dir, jobs):
+def _graded(folders, out_dir, jobs, pictures):
     """(student, document) for each folder as it is graded: in this process when one job
     (one grader's memory, not two), else in a pool of ``jobs`` processes."""
     if jobs == 1:
-        yield from (grade_one(folder, out_dir) for folder in folders)
+        yield from (grade_one(folder, out_dir, pictures) for folder in folders)
         return
     context = multiprocessing.get_context("spawn")
     with concurrent.futures.ProcessPoolExecutor(max_workers=min(jobs, len(folders)),
                                                 mp_context=context) as pool:
-        futures = [pool.submit(grade_one, folder, out_dir) for folder in folders]
+        futures = [pool.submit(grade_one, folder, out_dir, pictures) for folder in folders]
         yield from (future.result() for future in concurrent.futures.as_completed(futures))
 
 
-def grade_all(submissions, out_dir, jobs=None, regrade=False):
+def grade_all(submissions, out_dir, jobs=None, regrade=False, pictures=True):
     """Grade every student folder of ``submissions`` into ``out_dir``.
 
     Parameters
@@ -131,6 +132,8 @@ def grade_all(submissions, out_dir, jobs=None, regrade=False):
         Students graded at once (default: the machine's cores).
     regrade : bool
         Grade again the students whose results are already there and current.
+    pictures : bool
+        Draw the feedback pages' pictures.
 
     Returns
     -------
@@ -150,7 +153,7 @@ def grade_all(submissions, out_dir, jobs=None, regrade=False):
             progress.step(folder.name, previous, skipped=True)
         else:
             todo.append(folder)
-    for student, document in _graded(todo, out_dir, jobs):
+    for student, document in _graded(todo, out_dir, jobs, pictures):
         rows.append((student, document))
         progress.step(student, document)
     rows.sort(key=lambda row: row[0])

@@ -43,6 +43,7 @@ def run_gradescope(root):
     with tempfile.TemporaryDirectory(prefix="gradescope-") as scratch:
         submissions, out = Path(scratch) / "submissions", Path(scratch) / "out"
         collect(root / "submission", submissions / "student")
-        [(_, document)] = grade_all(submissions, out, jobs=1)
+        # Gradescope shows results.json, never the feedback page: its pictures would only cost time.
+        [(_, document)] = grade_all(submissions, out, jobs=1, pictures=False)
         write_atomic(root / "results" / "results.json", (out / "student" / "results.json").read_text())
     return document

@@ -46,7 +46,7 @@ class Reference:
                          if any(s in line for s in secret) else line for line in text.split("\n"))
 
 
-def grade_notebook(notebook, path, sandbox):
+def grade_notebook(notebook, path, sandbox, pictures=True):
     """Run one notebook's hidden tests against the file a student handed in.
 
     Parameters
@@ -54,21 +54,25 @@ def grade_notebook(notebook, path, sandbox):
     notebook : autograder.catalog.Notebook
     path : pathlib.Path
     sandbox : autograder.sandbox.session.Sandbox
+    pictures : bool
+        Draw the feedback page's pictures.
 
     Returns
     -------
     autograder.testing.run.NotebookResult
     """
     return run_tests(notebook, path, hidden_tests(notebook.stem), sandbox, Reference(notebook),
-                     hidden_figures(notebook.stem))
+                     hidden_figures(notebook.stem) if pictures else ())
 
 
-def grade_submission(folder):
+def grade_submission(folder, pictures=True):
     """Grade every notebook of one student's folder.
 
     Parameters
     ----------
     folder : pathlib.Path
+    pictures : bool
+        Draw the feedback page's pictures.
 
     Returns
     -------
@@ -76,4 +80,4 @@ def grade_submission(folder):
         In the catalog's order.
     """
     with Sandbox(seed_cache=seed_path()) as sandbox:
-        return [grade_notebook(nb, folder / nb.filename, sandbox) for nb in NOTEBOOKS]
+        return [grade_notebook(nb, folder / nb.filename, sandbox, pictures) for nb in NOTEBOOKS]

@@ -23,6 +23,7 @@ import time
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 from autograder.assign.gradescope import build_gradescope_zip
 from autograder.catalog import REPO_ROOT
@@ -126,9 +127,27 @@ def memory_kb(pid):
         return 0, 0
 
 
+class Seen(NamedTuple):
+    """What the sampler saw of one process."""
+
+    command: str
+    oom_score_adj: int
+    uid: int
+    mount_namespace: str
+
+
+def _seen(pid):
+    command = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
+    status = Path(f"/proc/{pid}/status").read_text()
+    uid = int(re.search(r"^Uid:\s+\d+\s+(\d+)", status, re.M).group(1))  # effective
+    return Seen(command, int(Path(f"/proc/{pid}/oom_score_adj").read_text()), uid,
+                os.readlink(f"/proc/{pid}/ns/mnt"))
+
+
 class TreeSampler(threading.Thread):
     """Samples a running process tree: the peaks of its total PSS and RSS (with each
-    process's PSS at the PSS peak), and each process's ``oom_score_adj``.
+    process's PSS at the PSS peak), and who each process is (``processes``: by pid, a ``Seen``
+    as last sampled).
 
     Parameters
     ----------
@@ -141,7 +160,7 @@ class TreeSampler(threading.Thread):
         super().__init__(daemon=True)
         self.process, self.period = process, period
         self.peak_pss_kb = self.peak_rss_kb = 0
-        self.at_peak, self.oom = [], {}
+        self.at_peak, self.processes = [], {}
         self.start()
 
     def run(self):
@@ -149,11 +168,10 @@ class TreeSampler(threading.Thread):
             sample = []
             for pid in process_tree(self.process.pid):
                 try:
-                    command = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
-                    self.oom[command] = int(Path(f"/proc/{pid}/oom_score_adj").read_text())
-                except (OSError, ValueError):
+                    self.processes[pid] = _seen(pid)
+                except (OSError, ValueError, AttributeError):
                     continue
-                sample.append((*memory_kb(pid), command))
+                sample.append((*memory_kb(pid), self.processes[pid].command))
             pss, rss = sum(s[0] for s in sample), sum(s[1] for s in sample)
             if pss > self.peak_pss_kb:
                 self.peak_pss_kb, self.at_peak = pss, sorted(sample, reverse=True)
@@ -259,7 +277,7 @@ class Graded:
     """One submission graded in a fresh container.
 
     ``changed`` lists every file the run left in the container (paths relative to its
-    root, besides the submission), ``oom`` each process's ``oom_score_adj`` by command line.
+    root, besides the submission), ``processes`` what ``TreeSampler`` saw of each process.
     """
 
     document: dict
@@ -267,7 +285,7 @@ class Graded:
     peak_pss_mb: float
     peak_rss_mb: float
     breakdown: str
-    oom: dict
+    processes: dict
     changed: list
     output: str
 
@@ -308,6 +326,6 @@ def grade(image, files, scratch, timeout=600):
         changed = sorted(p.relative_to(diff).as_posix() for p in diff.rglob("*")
                          if not p.is_dir() and not p.is_relative_to(submission))
         return Graded(json.loads(results.read_text()), seconds, *sampler.peak_mb, sampler.breakdown(),
-                      sampler.oom, changed, output)
+                      sampler.processes, changed, output)
     finally:
         shutil.rmtree(scratch, ignore_errors=True)

@@ -75,6 +75,8 @@ def graded_in_container(image, files, scratch):
 
 def test_the_image_is_complete_and_its_site_directory_holds_third_party_packages_only(image):
     source, venv = image.tree / "autograder" / "source", image.tree / "autograder" / "venv"
+    assert not [p for p in (source, *source.rglob("*")) if p.stat().st_mode & 0o077], \
+        "the grader's source is readable by other users than root"
     for notebook in NOTEBOOKS:
         assert (source / "build" / "expected" / f"{notebook.stem}-{grader_version()}.json").is_file()
     assert any((source / "build" / "jax-seed" / grader_version()).iterdir()), "no compiled seed"
@@ -112,11 +114,23 @@ def test_example_class_scores_as_in_the_normal_run(examples_in_containers, grade
 def test_a_submission_fits_gradescopes_default_container(examples_in_containers):
     graded = examples_in_containers["full_marks"]
     assert graded.peak_pss_mb < MEMORY_MB, f"peak {graded.peak_pss_mb:.0f} MB:\n{graded.breakdown}"
-    workers = [adj for command, adj in graded.oom.items() if "inside.py" in command]
-    [grader] = [adj for command, adj in graded.oom.items() if "-m autograder gradescope" in command]
-    assert workers and grader <= min(workers), f"the grader is not the OOM killer's last choice: {graded.oom}"
+    [grader] = [seen for seen in graded.processes.values() if "-m autograder gradescope" in seen.command]
+    sandbox = [seen for seen in graded.processes.values() if "inside.py" in seen.command]
+    assert sandbox and grader.oom_score_adj <= min(s.oom_score_adj for s in sandbox), \
+        f"the grader is not the OOM killer's last choice: {graded.processes}"
     MEASURED["full_marks at its peak, PSS by process"] = "\n" + graded.breakdown
-    MEASURED["oom_score_adj, grader / workers"] = f"{grader} / {sorted(set(workers))}"
+    MEASURED["oom_score_adj, grader / sandbox processes"] = (
+        f"{grader.oom_score_adj} / {sorted({s.oom_score_adj for s in sandbox})}")
+
+
+def test_workers_are_confined_inside_the_chroot(examples_in_containers):
+    """The grader runs as root in the container, so the sandbox's root mode applies there:
+    workers in mount namespaces of their own, as the unprivileged user."""
+    graded = examples_in_containers["full_marks"]
+    [grader] = [seen for seen in graded.processes.values() if "-m autograder gradescope" in seen.command]
+    workers = [seen for seen in graded.processes.values() if "inside.py" in seen.command and seen.uid != 0]
+    assert workers, f"no worker dropped its privileges: {graded.processes}"
+    assert all(w.mount_namespace != grader.mount_namespace for w in workers)
 
 
 def hostile_notebook(case):
