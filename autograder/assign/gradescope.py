@@ -22,8 +22,6 @@ from ..catalog import REPO_ROOT
 from .release import requirements
 
 SOURCE = ("pyproject.toml", "autograder", "solutions", "ch02")
-#: Packages that execute notebooks: the grader reads notebooks, it never runs them.
-NOT_FOR_GRADING = ("nbconvert", "nbclient", "ipykernel")
 
 SETUP = """\
 #!/usr/bin/env bash
@@ -80,9 +78,11 @@ export OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 MPLBACKEND=Agg MPLCONFIGDIR="$SO
 "$VENV/bin/python" -m compileall -q autograder solutions
 "$VENV/bin/python" -c 'import matplotlib.pyplot'
 "$VENV/bin/python" -c 'from autograder.grade.expected import ensure_expected; ensure_expected()'
-# For root only (the grader): a worker, unprivileged, could not read it even outside its own
-# mount namespace (a container without the privilege to make one).
-chmod -R go-rwx "$SOURCE"
+# For root only (the grader): a worker, unprivileged, could not reach it even outside its own
+# mount namespace (a container without the privilege to make one). The folder only: the files
+# keep their modes, so the copies the sandbox makes of its own code and of ch02/utils.py stay
+# readable to the worker.
+chmod go-rwx "$SOURCE"
 echo "setup.sh: done"
 """
 
@@ -124,7 +124,8 @@ def build_gradescope_zip(target):
     with zipfile.ZipFile(target, "w") as archive:
         _add(archive, SETUP, "setup.sh", 0o755)
         _add(archive, RUN, "run_autograder", 0o755)
-        _add(archive, requirements(leave_out=NOT_FOR_GRADING), "requirements.txt")
+        # The students' own environment (their notebooks import IPython's display, say), not nbconvert.
+        _add(archive, requirements(), "requirements.txt")
         for top in SOURCE:
             root = REPO_ROOT / top
             files = [root] if root.is_file() else sorted(

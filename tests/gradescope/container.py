@@ -127,6 +127,15 @@ def memory_kb(pid):
         return 0, 0
 
 
+def cpu_seconds(pid):
+    """CPU time (user and system) a process has used itself, 0 when it is gone."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rpartition(")")[2].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return 0.0
+
+
 class Seen(NamedTuple):
     """What the sampler saw of one process."""
 
@@ -138,6 +147,8 @@ class Seen(NamedTuple):
 
 def _seen(pid):
     command = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
+    if not command:
+        raise ValueError("an ended process (zombie): nothing more to see")
     status = Path(f"/proc/{pid}/status").read_text()
     uid = int(re.search(r"^Uid:\s+\d+\s+(\d+)", status, re.M).group(1))  # effective
     return Seen(command, int(Path(f"/proc/{pid}/oom_score_adj").read_text()), uid,
@@ -146,8 +157,9 @@ def _seen(pid):
 
 class TreeSampler(threading.Thread):
     """Samples a running process tree: the peaks of its total PSS and RSS (with each
-    process's PSS at the PSS peak), and who each process is (``processes``: by pid, a ``Seen``
-    as last sampled).
+    process's PSS at the PSS peak), its CPU time (each process's as last sampled: a process
+    that ends between two samples loses at most one period), and who each process is
+    (``processes``: by pid, a ``Seen`` as last sampled).
 
     Parameters
     ----------
@@ -160,7 +172,7 @@ class TreeSampler(threading.Thread):
         super().__init__(daemon=True)
         self.process, self.period = process, period
         self.peak_pss_kb = self.peak_rss_kb = 0
-        self.at_peak, self.processes = [], {}
+        self.at_peak, self.processes, self.cpu = [], {}, {}
         self.start()
 
     def run(self):
@@ -172,11 +184,17 @@ class TreeSampler(threading.Thread):
                 except (OSError, ValueError, AttributeError):
                     continue
                 sample.append((*memory_kb(pid), self.processes[pid].command))
+                self.cpu[pid] = max(self.cpu.get(pid, 0.0), cpu_seconds(pid))
             pss, rss = sum(s[0] for s in sample), sum(s[1] for s in sample)
             if pss > self.peak_pss_kb:
                 self.peak_pss_kb, self.at_peak = pss, sorted(sample, reverse=True)
             self.peak_rss_kb = max(self.peak_rss_kb, rss)
             time.sleep(self.period)
+
+    @property
+    def cpu_seconds(self):
+        """CPU time of the whole tree."""
+        return sum(self.cpu.values())
 
     @property
     def peak_mb(self):
@@ -282,6 +300,7 @@ class Graded:
 
     document: dict
     seconds: float
+    cpu_seconds: float
     peak_pss_mb: float
     peak_rss_mb: float
     breakdown: str
@@ -325,7 +344,8 @@ def grade(image, files, scratch, timeout=600):
             raise RuntimeError(f"run_autograder failed ({run.returncode}):\n{output[-4000:]}")
         changed = sorted(p.relative_to(diff).as_posix() for p in diff.rglob("*")
                          if not p.is_dir() and not p.is_relative_to(submission))
-        return Graded(json.loads(results.read_text()), seconds, *sampler.peak_mb, sampler.breakdown(),
+        return Graded(json.loads(results.read_text()), seconds, sampler.cpu_seconds, *sampler.peak_mb,
+                      sampler.breakdown(),
                       sampler.processes, changed, output)
     finally:
         shutil.rmtree(scratch, ignore_errors=True)

@@ -75,8 +75,7 @@ def graded_in_container(image, files, scratch):
 
 def test_the_image_is_complete_and_its_site_directory_holds_third_party_packages_only(image):
     source, venv = image.tree / "autograder" / "source", image.tree / "autograder" / "venv"
-    assert not [p for p in (source, *source.rglob("*")) if p.stat().st_mode & 0o077], \
-        "the grader's source is readable by other users than root"
+    assert not source.stat().st_mode & 0o077, "other users than root can reach the grader's source"
     for notebook in NOTEBOOKS:
         assert (source / "build" / "expected" / f"{notebook.stem}-{grader_version()}.json").is_file()
     assert any((source / "build" / "jax-seed" / grader_version()).iterdir()), "no compiled seed"
@@ -86,7 +85,6 @@ def test_the_image_is_complete_and_its_site_directory_holds_third_party_packages
     assert not project, f"the project is in the workers' site directory: {project}"
     for path_file in site.glob("*.pth"):
         assert "/autograder/source" not in path_file.read_text(), f"{path_file.name} points at the project"
-    assert "nbconvert" not in {p.name for p in site.iterdir()}, "notebook execution is not needed to grade"
 
 
 @pytest.fixture(scope="module")
@@ -109,6 +107,7 @@ def test_example_class_scores_as_in_the_normal_run(examples_in_containers, grade
     _, normal = graded_examples
     assert ({t["name"]: t["score"] for t in document["tests"]}
             == {t["name"]: t["score"] for t in normal[student]["tests"]})
+    assert document["output"] == normal[student]["output"]  # the notes: every definition loaded as usual
 
 
 def test_a_submission_fits_gradescopes_default_container(examples_in_containers):
