@@ -1,9 +1,11 @@
 """Grading speed and memory, measured side by side with a baseline in one run.
 
 Prints, for one complete (solved) submission:
-  1. wall time of `python -m autograder grade` on it, next to executing its five
-     notebooks with `jupyter nbconvert --execute` (the floor of notebook-running graders);
-  2. wall time of Gradescope's `run_autograder` on it in a fresh container of the image that
+  1. wall time (and CPU time of the process tree: the steadier figure on a shared machine, and
+     about half the wall time on Gradescope's half CPU) of `python -m autograder grade` on it,
+     next to executing its five notebooks with `jupyter nbconvert --execute` (the floor of
+     notebook-running graders);
+  2. the same of Gradescope's `run_autograder` on it in a fresh container of the image that
      the zip's setup.sh built (tests/gradescope/container.py: built once, kept in
      build/gradescope-image/; needs root and debootstrap, else the row says why it is missing);
   3. wall time of grading 16 copies with --jobs 1 and with --jobs 2;
@@ -12,7 +14,6 @@ Prints, for one complete (solved) submission:
 Usage: .venv/bin/python bench/benchmark.py  (or `make bench`)
 """
 import os
-import resource
 import shutil
 import subprocess
 import sys
@@ -32,40 +33,25 @@ PYTHON = sys.executable
 COPIES = 16
 
 
-def cpu_seconds():
-    """CPU time (user and system) of this process's finished descendants so far."""
-    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return usage.ru_utime + usage.ru_stime
-
-
-def run(command, sample_memory=False, env=None):
-    """Wall time of a command and, optionally, the peak PSS and RSS of its process tree (MB)."""
+def run(command, env=None):
+    """(wall time, CPU time, peak PSS, peak RSS) of a command's process tree, in s and MB."""
     started = time.perf_counter()
     process = subprocess.Popen(command, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                                env={**os.environ, **(env or {})})
-    sampler = container.TreeSampler(process) if sample_memory else None
+    sampler = container.TreeSampler(process)
     if process.wait() != 0:
         raise SystemExit(f"failed: {' '.join(map(str, command))}")
     elapsed = time.perf_counter() - started
-    if sampler:
-        sampler.join()
-    return (elapsed, *(sampler.peak_mb if sampler else (0, 0)))
-
-
-def cpu_and_wall(measure, *args, **kwargs):
-    """(CPU seconds of the process tree, then what ``measure`` returns): on a shared machine the
-    CPU time is the steadier figure, and on Gradescope's half CPU the wall time is about twice it."""
-    before = cpu_seconds()
-    result = measure(*args, **kwargs)
-    return (cpu_seconds() - before, *result)
+    sampler.join()
+    return (elapsed, sampler.cpu_seconds, *sampler.peak_mb)
 
 
 def fresh_container(image, submission, scratch):
-    """run_autograder on a submission folder in a fresh container of ``image``: (seconds, peak PSS MB)."""
+    """run_autograder on a submission folder in a fresh container of ``image``: (wall, CPU, peak PSS)."""
     graded = container.grade(image, {p.name: p.read_bytes() for p in submission.iterdir()}, scratch)
     if graded.document["score"] != 100:
         raise SystemExit(f"the solved submission scored {graded.document['score']} in the container")
-    return graded.seconds, graded.peak_pss_mb
+    return graded.seconds, graded.cpu_seconds, graded.peak_pss_mb
 
 
 def main():
@@ -89,14 +75,13 @@ def main():
         notebooks = [str(work / "solved" / nb.path) for nb in NOTEBOOKS]
         nbconvert = [PYTHON, "-m", "jupyter", "nbconvert", "--execute", "--to", "notebook",
                      "--output-dir", str(work / "executed"), *notebooks]
-        baseline_cpu, baseline, _, _ = cpu_and_wall(run, nbconvert, env={"MPLBACKEND": "Agg"})
-        gradescope_cpu, gradescope, gradescope_pss = (
-            cpu_and_wall(fresh_container, image, one, work / "container") if image else (0, 0, 0))
+        baseline, baseline_cpu, _, _ = run(nbconvert, env={"MPLBACKEND": "Agg"})
+        gradescope, gradescope_cpu, gradescope_pss = (
+            fresh_container(image, one, work / "container") if image else (0, 0, 0))
         grade = [PYTHON, "-m", "autograder", "grade"]
-        single_cpu, single, pss, rss = cpu_and_wall(
-            run, [*grade, str(one.parent), "--out", str(work / "out1"), "--jobs", "1"], sample_memory=True)
-        serial, _, _ = run([*grade, str(many), "--out", str(work / "out16a"), "--jobs", "1"])
-        parallel, _, _ = run([*grade, str(many), "--out", str(work / "out16b"), "--jobs", "2"])
+        single, single_cpu, pss, rss = run([*grade, str(one.parent), "--out", str(work / "out1"), "--jobs", "1"])
+        serial, *_ = run([*grade, str(many), "--out", str(work / "out16a"), "--jobs", "1"])
+        parallel, *_ = run([*grade, str(many), "--out", str(work / "out16b"), "--jobs", "2"])
     finally:
         shutil.rmtree(work, ignore_errors=True)
 
