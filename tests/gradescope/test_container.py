@@ -80,8 +80,9 @@ def test_the_image_is_complete_and_its_site_directory_holds_third_party_packages
         assert (source / "build" / "expected" / f"{notebook.stem}-{grader_version()}.json").is_file()
     assert any((source / "build" / "jax-seed" / grader_version()).iterdir()), "no compiled seed"
     [site] = venv.glob("lib/python3.*/site-packages")
+    # What `pip install .` or `pip install -e .` of the project would leave there.
     project = [p.name for p in site.iterdir()
-               if p.name.split("-")[0] in ("solutions", "autograder", "ch02_open_loop_control", "__editable__")]
+               if p.name.startswith(("solutions", "autograder", "ch02_open_loop_control", "__editable__"))]
     assert not project, f"the project is in the workers' site directory: {project}"
     for path_file in site.glob("*.pth"):
         assert "/autograder/source" not in path_file.read_text(), f"{path_file.name} points at the project"
