@@ -1,10 +1,15 @@
 """Grading speed and memory, measured side by side with a baseline in one run.
 
 Prints, for one complete (solved) submission:
-  1. wall time of `python -m autograder grade` on it, next to executing its five
-     notebooks with `jupyter nbconvert --execute` (the floor of notebook-running graders);
-  2. wall time of grading 16 copies with --jobs 1 and with --jobs 2;
-  3. peak memory (PSS, and RSS) of the whole process tree while grading one submission.
+  1. wall time (and CPU time of the process tree: the steadier figure on a shared machine, and
+     about half the wall time on Gradescope's half CPU) of `python -m autograder grade` on it,
+     next to executing its five notebooks with `jupyter nbconvert --execute` (the floor of
+     notebook-running graders);
+  2. the same of Gradescope's `run_autograder` on it in a fresh container of the image that
+     the zip's setup.sh built (tests/gradescope/container.py: built once, kept in
+     build/gradescope-image/; needs root and debootstrap, else the row says why it is missing);
+  3. wall time of grading 16 copies with --jobs 1 and with --jobs 2;
+  4. peak memory (PSS, and RSS) of the whole process tree while grading one submission.
 
 Usage: .venv/bin/python bench/benchmark.py  (or `make bench`)
 """
@@ -13,51 +18,40 @@ import shutil
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(REPO))
+sys.path[:0] = [str(REPO), str(REPO / "tests" / "gradescope")]
 
 from autograder.assign.solved import build_solved  # noqa: E402
 from autograder.catalog import NOTEBOOKS  # noqa: E402
 from autograder.grade.expected import ensure_expected  # noqa: E402
-from autograder.sandbox.session import process_tree  # noqa: E402
+import container  # noqa: E402
 
 PYTHON = sys.executable
 COPIES = 16
 
 
-def memory_kb(pid):
-    """(PSS, RSS) of one process in kB, zeros when it is gone or unreadable."""
-    try:
-        fields = dict(line.split(":", 1) for line in open(f"/proc/{pid}/smaps_rollup").read().splitlines()[1:])
-        return int(fields["Pss"].split()[0]), int(fields["Rss"].split()[0])
-    except (OSError, KeyError, ValueError):
-        return 0, 0
-
-
-def run(command, sample_memory=False, env=None):
-    """Wall time of a command and, optionally, the peak PSS and RSS of its process tree (MB)."""
+def run(command, env=None):
+    """(wall time, CPU time, peak PSS, peak RSS) of a command's process tree, in s and MB."""
     started = time.perf_counter()
     process = subprocess.Popen(command, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                                env={**os.environ, **(env or {})})
-    peak = [0, 0]
-    if sample_memory:
-        def sample():
-            while process.poll() is None:
-                totals = [sum(v) for v in zip(*(memory_kb(p) for p in process_tree(process.pid)))] or [0, 0]
-                peak[0], peak[1] = max(peak[0], totals[0]), max(peak[1], totals[1])
-                time.sleep(0.05)
-        sampler = threading.Thread(target=sample)
-        sampler.start()
+    sampler = container.TreeSampler(process)
     if process.wait() != 0:
         raise SystemExit(f"failed: {' '.join(map(str, command))}")
     elapsed = time.perf_counter() - started
-    if sample_memory:
-        sampler.join()
-    return elapsed, peak[0] / 1024, peak[1] / 1024
+    sampler.join()
+    return (elapsed, sampler.cpu_seconds, *sampler.peak_mb)
+
+
+def fresh_container(image, submission, scratch):
+    """run_autograder on a submission folder in a fresh container of ``image``: (wall, CPU, peak PSS)."""
+    graded = container.grade(image, {p.name: p.read_bytes() for p in submission.iterdir()}, scratch)
+    if graded.document["score"] != 100:
+        raise SystemExit(f"the solved submission scored {graded.document['score']} in the container")
+    return graded.seconds, graded.cpu_seconds, graded.peak_pss_mb
 
 
 def main():
@@ -75,22 +69,32 @@ def main():
         # The reference's values are computed once per grader version, not per submission:
         # compute them before timing, as any run after the first finds them.
         ensure_expected()
+        # So is setup.sh's image (built once, kept in build/gradescope-image/); never graded in before.
+        missing = container.unavailable()
+        image = container.cached_image() if missing is None else None
         notebooks = [str(work / "solved" / nb.path) for nb in NOTEBOOKS]
-        baseline, _, _ = run([PYTHON, "-m", "jupyter", "nbconvert", "--execute", "--to", "notebook",
-                              "--output-dir", str(work / "executed"), *notebooks],
-                             env={"MPLBACKEND": "Agg"})
+        nbconvert = [PYTHON, "-m", "jupyter", "nbconvert", "--execute", "--to", "notebook",
+                     "--output-dir", str(work / "executed"), *notebooks]
+        baseline, baseline_cpu, _, _ = run(nbconvert, env={"MPLBACKEND": "Agg"})
+        gradescope, gradescope_cpu, gradescope_pss = (
+            fresh_container(image, one, work / "container") if image else (0, 0, 0))
         grade = [PYTHON, "-m", "autograder", "grade"]
-        single, pss, rss = run([*grade, str(one.parent), "--out", str(work / "out1"), "--jobs", "1"],
-                               sample_memory=True)
-        serial, _, _ = run([*grade, str(many), "--out", str(work / "out16a"), "--jobs", "1"])
-        parallel, _, _ = run([*grade, str(many), "--out", str(work / "out16b"), "--jobs", "2"])
+        single, single_cpu, pss, rss = run([*grade, str(one.parent), "--out", str(work / "out1"), "--jobs", "1"])
+        serial, *_ = run([*grade, str(many), "--out", str(work / "out16a"), "--jobs", "1"])
+        parallel, *_ = run([*grade, str(many), "--out", str(work / "out16b"), "--jobs", "2"])
     finally:
         shutil.rmtree(work, ignore_errors=True)
 
     rows = [
-        ("one submission: nbconvert --execute of its 5 notebooks", f"{baseline:.1f} s", "baseline"),
+        ("one submission: nbconvert --execute of its 5 notebooks", f"{baseline:.1f} s",
+         f"baseline; CPU {baseline_cpu:.1f} s"),
         ("one submission: python -m autograder grade", f"{single:.1f} s",
-         f"{single / baseline:.2f} x baseline (target <= 0.5)"),
+         f"{single / baseline:.2f} x baseline (target <= 0.5); CPU {single_cpu:.1f} s "
+         f"({single_cpu / baseline_cpu:.2f} x)"),
+        ("one submission on a fresh Gradescope container (run_autograder, setup.sh's image)",
+         *((f"{gradescope:.1f} s", f"{gradescope / baseline:.2f} x baseline (target <= 0.3); CPU "
+            f"{gradescope_cpu:.1f} s ({gradescope_cpu / baseline_cpu:.2f} x); peak PSS {gradescope_pss:.0f} MB")
+           if image else ("-", f"not measured: {missing}"))),
         (f"{COPIES} submissions, --jobs 1", f"{serial:.1f} s", ""),
         (f"{COPIES} submissions, --jobs 2", f"{parallel:.1f} s",
          f"speed-up {serial / parallel:.2f} (target >= 1.7)"),

@@ -127,7 +127,7 @@ def student_readme():
     project = tomllib.loads((REPO_ROOT / "pyproject.toml").read_text())["project"]
     low = project["requires-python"].split(",")[0].lstrip(">=")
     return STUDENT_README.format(
-        python=f"{low} or newer", packages=", ".join(_names(_requirements())), table=table,
+        python=f"{low} or newer", packages=", ".join(_names(requirements())), table=table,
         code_points=sum(t.points for nb in NOTEBOOKS for t in hidden_tests(nb.stem)),
         fastest=min(timeouts), slowest=max(timeouts), memory=MEMORY_MB,
         written_points=sum(q.points for nb in NOTEBOOKS for q in nb.written), written=written,
@@ -138,9 +138,10 @@ def _names(requirements):
     return [line.split(">")[0].split("<")[0].split("=")[0].strip() for line in requirements.splitlines() if line]
 
 
-def _requirements():
+def requirements(leave_out=("nbconvert",)):
+    """The project's third-party dependencies as a requirements file, but those named in ``leave_out``."""
     project = tomllib.loads((REPO_ROOT / "pyproject.toml").read_text())["project"]
-    return "\n".join(d for d in project["dependencies"] if not d.startswith("nbconvert")) + "\n"
+    return "\n".join(d for d in project["dependencies"] if not d.startswith(leave_out)) + "\n"
 
 
 def _copy(relative, out_dir):
@@ -169,5 +170,5 @@ def build_student_release(out_dir):
         _copy(relative, out_dir)
     (out_dir / "README.md").write_text(student_readme())
     (out_dir / "Makefile").write_text(STUDENT_MAKEFILE)
-    (out_dir / "requirements.txt").write_text(_requirements())
+    (out_dir / "requirements.txt").write_text(requirements())
     return sorted(p for p in out_dir.rglob("*") if p.is_file())

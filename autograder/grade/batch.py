@@ -124,7 +124,7 @@ def _previous(path):
         return None
 
 
-def grade_one(student, out_dir):
+def grade_one(student, out_dir, pictures=True):
     """Grade one student and write their feedback.html and results.json; returns (name, document).
 
     A failure of the grader itself is recorded in the document and the page (score 0, no
@@ -135,6 +135,8 @@ def grade_one(student, out_dir):
     ----------
     student : Student
     out_dir : pathlib.Path
+    pictures : bool
+        Draw the feedback page's pictures.
 
     Returns
     -------
@@ -146,7 +148,7 @@ def grade_one(student, out_dir):
     out_dir = Path(out_dir) / student.output
     started = time.monotonic()
     try:
-        notebooks = grade_submission(student.path)
+        notebooks = grade_submission(student.path, pictures)
         document = results_json(notebooks, fingerprint(student.path), time.monotonic() - started,
                                 student.notes)
         page = student_page(student.name, notebooks, student.notes)
@@ -198,20 +200,20 @@ class Progress:
         self.stream.flush()
 
 
-def _graded(students, out_dir, jobs):
+def _graded(students, out_dir, jobs, pictures):
     """(student, document) for each folder as it is graded: in this process when one job
     (one grader's memory, not two), else in a pool of ``jobs`` processes."""
     if jobs == 1:
-        yield from (grade_one(student, out_dir) for student in students)
+        yield from (grade_one(student, out_dir, pictures) for student in students)
         return
     context = multiprocessing.get_context("spawn")
     with concurrent.futures.ProcessPoolExecutor(max_workers=min(jobs, len(students)),
                                                 mp_context=context) as pool:
-        futures = [pool.submit(grade_one, student, out_dir) for student in students]
+        futures = [pool.submit(grade_one, student, out_dir, pictures) for student in students]
         yield from (future.result() for future in concurrent.futures.as_completed(futures))
 
 
-def grade_all(submissions, out_dir, jobs=None, regrade=False):
+def grade_all(submissions, out_dir, jobs=None, regrade=False, pictures=True):
     """Grade every student folder of ``submissions`` into ``out_dir``.
 
     Parameters
@@ -223,6 +225,8 @@ def grade_all(submissions, out_dir, jobs=None, regrade=False):
         Students graded at once (default: the machine's cores).
     regrade : bool
         Grade again the students whose results are already there and current.
+    pictures : bool
+        Draw the feedback pages' pictures.
 
     Returns
     -------
@@ -242,7 +246,7 @@ def grade_all(submissions, out_dir, jobs=None, regrade=False):
             progress.step(student.name, previous, skipped=True)
         else:
             todo.append(student)
-    for name, document in _graded(todo, out_dir, jobs):
+    for name, document in _graded(todo, out_dir, jobs, pictures):
         rows.append((name, document))
         progress.step(name, document)
     rows.sort(key=lambda row: row[0])
