@@ -134,8 +134,8 @@ def student_readme():
         filenames=", ".join(f"`{nb.filename}`" for nb in NOTEBOOKS))
 
 
-def _names(requirements):
-    return [line.split(">")[0].split("<")[0].split("=")[0].strip() for line in requirements.splitlines() if line]
+def _names(text):
+    return [line.split(">")[0].split("<")[0].split("=")[0].strip() for line in text.splitlines() if line]
 
 
 def requirements(leave_out=("nbconvert",)):
