@@ -3,11 +3,13 @@
 No ``solutions`` package, no hidden tests, no mutants: only the packages the
 self-check runs on, copied file by file from an allowlist.
 """
+import json
 import shutil
 import tomllib
 
 from . import fresh_folder
 from ..catalog import NOTEBOOKS, REPO_ROOT, WORKED_EXAMPLES
+from ..check.selfcheck import POINTS_FILE
 
 #: What of the grader the self-check needs (``autograder/grade`` and ``assign`` stay behind).
 SELF_CHECK = ("autograder/__init__.py", "autograder/__main__.py", "autograder/cli.py",
@@ -113,11 +115,8 @@ def student_readme():
     from ..sandbox.session import MEMORY_MB
     rows, timeouts = [], []
     for nb in NOTEBOOKS:
-        tests = hidden_tests(nb.stem)
-        timeouts += [t.timeout for t in tests]
-        points = {}
-        for test in tests:
-            points[test.function] = points.get(test.function, 0) + test.points
+        timeouts += [t.timeout for t in hidden_tests(nb.stem)]
+        points = function_points()[nb.stem]
         functions = ", ".join(f"`{f}` ({points.get(f, 0):g})" for f in nb.graded)
         chain = sum(p for f, p in points.items() if f not in nb.graded)
         rows.append(f"| `{nb.path}` | {functions}{f'; whole chain ({chain:g})' if chain else ''} "
@@ -132,6 +131,17 @@ def student_readme():
         fastest=min(timeouts), slowest=max(timeouts), memory=MEMORY_MB,
         written_points=sum(q.points for nb in NOTEBOOKS for q in nb.written), written=written,
         filenames=", ".join(f"`{nb.filename}`" for nb in NOTEBOOKS))
+
+
+def function_points():
+    """{notebook stem: {function (or ``whole_chain``): points}} of the hidden tests."""
+    from ..grade.hidden import hidden_tests
+    points = {}
+    for nb in NOTEBOOKS:
+        per = points.setdefault(nb.stem, {})
+        for test in hidden_tests(nb.stem):
+            per[test.function] = per.get(test.function, 0) + test.points
+    return points
 
 
 def _names(text):
@@ -166,9 +176,10 @@ def build_student_release(out_dir):
         Every file written.
     """
     out_dir = fresh_folder(out_dir)
-    for relative in (*(nb.path for nb in NOTEBOOKS + WORKED_EXAMPLES), "ch02/utils.py", *SELF_CHECK):
+    for relative in (*(nb.path for nb in NOTEBOOKS + WORKED_EXAMPLES), "ch02/utils.py", "ch02/check.py", *SELF_CHECK):
         _copy(relative, out_dir)
     (out_dir / "README.md").write_text(student_readme())
     (out_dir / "Makefile").write_text(STUDENT_MAKEFILE)
     (out_dir / "requirements.txt").write_text(requirements())
+    (out_dir / POINTS_FILE.relative_to(REPO_ROOT)).write_text(json.dumps(function_points(), indent=1))
     return sorted(p for p in out_dir.rglob("*") if p.is_file())

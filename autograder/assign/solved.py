@@ -111,7 +111,7 @@ def build_solved(out_dir):
     """Write the solved copy of every notebook, and the given helpers, under ``out_dir``.
 
     The layout mirrors the repository (``out_dir/ch02/...``) so that the
-    notebooks find ``ch02/utils.py`` as they do in the repository.
+    notebooks find ``ch02/utils.py`` and ``ch02/check.py`` as they do in the repository.
 
     Parameters
     ----------
@@ -124,7 +124,8 @@ def build_solved(out_dir):
     """
     out_dir = Path(out_dir)
     (out_dir / "ch02").mkdir(parents=True, exist_ok=True)
-    shutil.copy2(CH02 / "utils.py", out_dir / "ch02" / "utils.py")
+    for name in ("utils.py", "check.py"):
+        shutil.copy2(CH02 / name, out_dir / "ch02" / name)
     written = []
     for notebook in NOTEBOOKS + WORKED_EXAMPLES:
         target = out_dir / notebook.path

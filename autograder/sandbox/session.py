@@ -32,10 +32,11 @@ import sysconfig
 import tempfile
 import threading
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 
 from . import confine, wire
+from .batches import (COMPILATION_ENVIRONMENT, OUTPUT_KEPT, BatchResult, Connection, CpuTimeExceeded, Ended, MemoryExceeded,
+                      WallTimeExceeded, backstop, serve_batches)
 from ..catalog import CH02, REPO_ROOT
 from ..notebooks.source import global_reads
 
@@ -44,55 +45,8 @@ HERE = Path(__file__).resolve().parent
 #: shooting code needs 500-700 MB while it compiles; grading the reference submission peaks
 #: near 570 MB for the whole process tree (bench/benchmark.py).
 MEMORY_MB = 1000
-OUTPUT_KEPT = 8 << 10
-#: A call may take this many times its CPU time limit in wall-clock time, plus the margin
-#: (seconds), before it is stopped as sleeping or blocked: a slow machine, or a neighbour
-#: using the CPU, must not fail a correct submission.
-WALL_FACTOR, WALL_MARGIN = 3.0, 10.0
 #: How often (seconds) the watchdog looks at a worker's process tree.
 WATCH_PERIOD = 0.1
-#: How JAX compiles in the sandbox (and, to share its compiled operations, for the reference):
-#: single-threaded XLA, 64-bit, every program kept in the persistent compilation cache.
-COMPILATION_ENVIRONMENT = {"JAX_PLATFORMS": "cpu", "JAX_ENABLE_X64": "1",
-                           # LLVM's optimisations, and the MLIR fusion emitters (compiled fusion by fusion on a
-                           # thread pool), cost more compile time than they save on these small programs.
-                           "XLA_FLAGS": "--xla_cpu_multi_thread_eigen=false --xla_backend_optimization_level=0"
-                                        " --xla_cpu_use_fusion_emitters=false",
-                           "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS": "0",
-                           "JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES": "-1",
-                           # Else the cache's folder is in the compile options, so in every key, and a
-                           # program compiled for the reference would never match a student's.
-                           "JAX_PERSISTENT_CACHE_ENABLE_XLA_CACHES": "none"}
-
-
-@dataclass
-class CallResult:
-    """What one call of a student function gave.
-
-    Parameters
-    ----------
-    status : str
-        ``ok``, ``error`` (it raised, or returned a value that cannot be read),
-        ``missing`` (no such function), ``timeout``, ``memory``, ``crashed``
-        or ``not run`` (an earlier call of its case failed).
-    value : object
-        The decoded return value when ``status`` is ``ok``.
-    message : str
-        For the feedback: the exception, or what happened to the process.
-    """
-
-    status: str
-    value: object = None
-    message: str = ""
-
-
-@dataclass
-class BatchResult:
-    """Results of one batch: loading problems, and per case the results of its calls."""
-
-    load_problems: list = field(default_factory=list)
-    cases: list = field(default_factory=list)
-    output: str = ""
 
 
 PROJECT = "ch02_open_loop_control"
@@ -231,38 +185,6 @@ class _Writer(threading.Thread):
             os.close(self.fd)
 
 
-class Ended(EOFError):
-    """The worker process ended before sending every result (its keeper says how)."""
-
-    def __init__(self, message):
-        super().__init__()
-        self.signal, self.code = message.get("signal"), message.get("code")
-
-
-class MemoryExceeded(Exception):
-    """The worker's processes used more memory than allowed (and were stopped)."""
-
-
-class CpuTimeExceeded(TimeoutError):
-    """The worker's processes used more CPU time than the call's limit (and were stopped)."""
-
-
-class WallTimeExceeded(TimeoutError):
-    """The call waited past the wall-clock backstop (sleeping or blocked) and was stopped."""
-
-    def __init__(self, wall, cpu):
-        super().__init__()
-        self.wall, self.cpu = wall, cpu
-
-
-#: The message of a test that the sandbox itself failed (no student code had run yet).
-INTERNAL = ("the sandbox could not start a worker for this test: an internal error of the grader, "
-            "not a fault of your code (ask for it to be graded again)")
-
-#: What can go wrong while waiting for a worker's message: each costs the case it happens in.
-FAULTS = (TimeoutError, EOFError, ValueError, KeyError, MemoryExceeded)
-
-
 def process_tree(root):
     """Pids of a process and all its descendants (read from /proc)."""
     children = _listed_children if _CHILDREN_LISTED else _scanned_children()
@@ -395,11 +317,6 @@ class _Watchdog(threading.Thread):
                 _kill_tree(pids)  # the worker first: its PID namespace, and all it started, end with it
 
 
-def backstop(cpu_seconds):
-    """Wall-clock seconds a wait with a CPU time limit of ``cpu_seconds`` may last."""
-    return WALL_FACTOR * cpu_seconds + WALL_MARGIN
-
-
 class _Lines:
     """JSON lines from a pipe, each awaited under a CPU time limit that a watchdog enforces.
 
@@ -512,7 +429,8 @@ class Zygote:
         self.code_dir.mkdir()
         for name in ("inside.py", "calls.py", "wire.py", "confine.py"):
             shutil.copy2(HERE / name, self.code_dir / name)
-        shutil.copy2(CH02 / "utils.py", self.code_dir / "utils.py")
+        for name in ("utils.py", "check.py"):  # what the notebooks import from ch02/
+            shutil.copy2(CH02 / name, self.code_dir / name)
         self.process = self.control = None
         self.ready = False
         self.mode = confinement()[0]
@@ -724,52 +642,26 @@ class Sandbox:
         drain.start()
         watchdog = _Watchdog(self.memory_mb)
         lines = _Lines(results_r, watchdog)
-        batch, start = position
-        served, sent, worker = [], set(), None
+        sent, worker = set(), []
 
-        def failure(exc, limit, during):
-            return _failure(exc, limit, during, self.memory_mb, drain.text())
+        def batch_message(spec, cases):
+            new = [c for c in spec["reference"] if _key(c) not in sent]
+            sent.update(_key(c) for c in new)
+            return {"reference": _compile(new, "<reference>"), "from_reference": list(spec["from_reference"]),
+                    **_given_program(spec["given"]), "cases": cases}
 
+        def started():
+            if not worker:
+                worker.append(lines.next(10).get("pid"))
+                watchdog.watch(worker[0])
+
+        served = []
         try:
-            for batch in range(batch, len(batches)):
-                spec, result = batches[batch], results[batch]
-                cases = spec["cases"]
-                served.append(result)
-                new = [c for c in spec["reference"] if _key(c) not in sent]
-                sent.update(_key(c) for c in new)
-                writer.send({"reference": _compile(new, "<reference>"), "from_reference": list(spec["from_reference"]),
-                             **_given_program(spec["given"]), "cases": cases[start:]})
-                try:
-                    if worker is None:
-                        worker = lines.next(10).get("pid")
-                        watchdog.watch(worker)
-                    problems = lines.next(self.load_timeout).get("problems", [])
-                except FAULTS as exc:
-                    # Loading is shared by every case of a batch: when it fails, they all fail.
-                    failed = (failure(exc, self.load_timeout, "loading your definitions") if worker is not None
-                              else CallResult("crashed", message=INTERNAL))
-                    result.cases.extend(_finish_case([], case, failed) for case in cases[start:])
-                    return batch + 1, 0
-                if start == 0:
-                    result.load_problems = _load_problems(problems)
-                index, calls = start, []
-                try:
-                    for index in range(start, len(cases)):
-                        calls = []
-                        for _ in cases[index]["calls"]:
-                            calls.append(_call_result(lines.next(cases[index].get("timeout", 30))))
-                        if lines.next(5).get("event") != "case_done":
-                            raise wire.DecodeError("a message out of step with the calls")
-                        result.cases.append(calls)
-                except FAULTS as exc:
-                    failed = failure(exc, cases[index].get("timeout", 30), "this call")
-                    result.cases.append(_finish_case(calls, cases[index], failed))
-                    return (batch, index + 1) if index + 1 < len(cases) else (batch + 1, 0)
-                start = 0
-            return len(batches), 0
+            return serve_batches(position, batches, results, served, Connection(
+                batch_message, writer.send, lines.next, started, drain.text), self.load_timeout, self.memory_mb)
         finally:
             watchdog.stop()
-            _kill(worker)  # the worker first: its PID namespace, and all it started, end with it
+            _kill(worker[0] if worker else None)  # the worker first: its PID namespace, and all it started, end with it
             _kill_group(pid)
             writer.close()
             os.close(results_r)
@@ -811,93 +703,3 @@ def _kill_group(pid):
         pass
 
 
-def _load_problems(problems):
-    """The definitions that failed to load, as the worker reported them (a forged report is
-    read as plain strings: it cannot break the grader)."""
-    if not isinstance(problems, list):
-        return []
-    return [{"names": [str(n)[:100] for n in p.get("names", [])][:20] if isinstance(p.get("names"), list) else [],
-             "type": str(p.get("type", "Exception"))[:100], "message": str(p.get("message", ""))[:300]}
-            for p in problems[:100] if isinstance(p, dict)]
-
-
-def _call_result(message):
-    status = message.get("status")
-    if status == "ok":
-        try:
-            return CallResult("ok", wire.decode(message.get("value")))
-        except wire.DecodeError as exc:
-            return CallResult("error", message=f"the returned value cannot be checked: {exc}")
-    if status == "missing":
-        return CallResult("missing", message="the function is not defined")
-    if status == "skipped":
-        return CallResult("not run", message="not run: a call whose result it needs failed")
-    if status != "error":
-        raise wire.DecodeError("a result of no known status")
-    where = f" ({message['where']})" if message.get("where") else ""
-    text = f"{message.get('type', 'Exception')}: {message.get('message', '')}"
-    return CallResult("error", message=f"{text}{where}{_cause(text)}"[:400])
-
-
-#: Words of an error, or of a crashed worker's output, that say it could not start a thread.
-_NO_THREAD = ("can't start new thread", "pthread_create", "Resource temporarily unavailable")
-
-
-def _cause(text):
-    """A hint at the cause an error's words show, if they show one."""
-    return " (could not start a thread: process limit)" if any(w in text for w in _NO_THREAD) else ""
-
-
-def _failure(exc, limit, during, memory_mb, output=""):
-    """The result of a call (or a loading) that a fault stopped, saying what stopped it.
-
-    Parameters
-    ----------
-    exc : Exception
-        One of ``FAULTS``.
-    limit : float
-        The CPU time limit of the wait, in seconds.
-    during : str
-        What was running (``this call``, ``loading your definitions``).
-    memory_mb : float
-    output : str
-        What the worker printed (a crash may say why there).
-
-    Returns
-    -------
-    CallResult
-    """
-    if isinstance(exc, MemoryExceeded):
-        return CallResult("memory", message=f"{during} stopped: memory limit exceeded ({memory_mb:g} MB)")
-    if isinstance(exc, CpuTimeExceeded):
-        return CallResult("timeout", message=f"{during} timed out after {limit:g} s of CPU time (its time limit)")
-    if isinstance(exc, WallTimeExceeded):
-        return CallResult("timeout", message=f"{during} timed out after {exc.wall:.0f} s of waiting, having used "
-                                             f"{exc.cpu:.1f} s of CPU time: it sleeps or is blocked (the wall-clock "
-                                             f"limit is {backstop(limit):g} s)")
-    if isinstance(exc, TimeoutError):
-        return CallResult("timeout", message=f"{during} timed out after {backstop(limit):g} s (wall clock)")
-    if isinstance(exc, Ended) and exc.signal is not None:
-        name = signal.Signals(exc.signal).name if exc.signal in signal.Signals._value2member_map_ else exc.signal
-        hint = {signal.SIGXCPU: " (the CPU time limit)",
-                signal.SIGXFSZ: " (the limit on the size of files it writes)"}.get(exc.signal, _cause(output))
-        return CallResult("crashed", message=f"{during} crashed: the worker process was killed by {name}{hint}")
-    if isinstance(exc, Ended) and exc.code is not None:
-        return CallResult("crashed", message=f"{during} ended the worker process with exit status {exc.code} "
-                                             f"(os._exit, or a crash){_cause(output)}")
-    if isinstance(exc, EOFError):
-        return CallResult("crashed", message=f"{during} ended the worker process abruptly "
-                                             "(os._exit, a signal or a crash)")
-    if isinstance(exc, wire.DecodeError):
-        return CallResult("crashed", message=f"the worker sent something that is not a result: {exc}")
-    return CallResult("crashed", message="the worker sent something that is not a result")
-
-
-def _finish_case(calls, case, failed):
-    """A case's results when ``failed`` stopped it: after the calls that returned (a fault at
-    its end, once every call returned, takes the place of the last)."""
-    calls = list(calls)[:len(case["calls"]) - 1]
-    calls.append(failed)
-    while len(calls) < len(case["calls"]):
-        calls.append(CallResult("not run", message="not run: an earlier call in this test failed"))
-    return calls

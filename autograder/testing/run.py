@@ -149,8 +149,9 @@ def run_tests(notebook, path, tests, sandbox, reference=None, figures=()):
     Parameters
     ----------
     notebook : autograder.catalog.Notebook
-    path : pathlib.Path
-        The student's copy (it may be missing or broken).
+    path : pathlib.Path or list of autograder.notebooks.read.CodeCell
+        The student's copy (it may be missing or broken), or the code cells themselves (what a
+        notebook's kernel ran, for the self-check inside a notebook).
     tests : sequence of autograder.testing.spec.Test
     sandbox : autograder.sandbox.session.Sandbox
     reference : object, optional
@@ -166,13 +167,16 @@ def run_tests(notebook, path, tests, sandbox, reference=None, figures=()):
     NotebookResult
     """
     reference = reference or NoReference()
-    if not handed_in(path):
+    if isinstance(path, list):
+        cells = path
+    elif not handed_in(path):
         reason = f"not submitted ({notebook.filename} is not in the submission)"
         return NotebookResult(notebook.stem, _zero(notebook, tests, reason), [reason], submitted=False)
-    try:
-        cells = code_cells(read_notebook(path))
-    except NotebookError as exc:
-        return NotebookResult(notebook.stem, _zero(notebook, tests, str(exc)), [str(exc)])
+    else:
+        try:
+            cells = code_cells(read_notebook(path))
+        except NotebookError as exc:
+            return NotebookResult(notebook.stem, _zero(notebook, tests, str(exc)), [str(exc)])
     extraction = extract_definitions(cells)
     student = [c.as_dict() for c in extraction.chunks]
 

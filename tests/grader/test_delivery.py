@@ -1,5 +1,6 @@
 """What leaves the repository: Gradescope's zip, the student release, and the feedback pages."""
 import base64
+import html
 import io
 import json
 import shutil
@@ -17,6 +18,7 @@ from autograder.assign.release import build_student_release
 from autograder.assign.solved import solve_notebook
 from autograder.catalog import BY_STEM, NOTEBOOKS
 from autograder.grade.hidden import hidden_tests
+from autograder.grade.written import question_filename
 from autograder.grade.references import secret_lines
 from autograder.sandbox.session import MEMORY_MB
 from solutions.written import MODEL_ANSWERS
@@ -159,3 +161,19 @@ def test_pages_render_in_a_headless_browser(graded_examples, tmp_path):
         subprocess.run([*common, f"--screenshot={shot}", "--window-size=1000,1400", page.as_uri()],
                        capture_output=True, timeout=120)
         assert Image.open(shot).size == (1000, 1400)
+
+
+@pytest.mark.skipif(CHROMIUM is None and not __import__("os").environ.get("CI"),
+                    reason="Chromium is installed by .ci/run")
+def test_written_pages_render_in_a_headless_browser(graded_examples, tmp_path):
+    out, documents = graded_examples
+    assert CHROMIUM, "CI must have Chromium"
+    notebook = BY_STEM["analytic_problems"]
+    question = notebook.written[-1]
+    model = MODEL_ANSWERS[notebook.question_id(question)].answer.strip().splitlines()[0]
+    common = [CHROMIUM, *HEADLESS, f"--user-data-dir={tmp_path / 'profile'}", "--dump-dom"]
+    for page, students in ((out / "full_marks" / "written.html", ["full_marks"]),
+                           (out / "written" / question_filename(notebook, question), sorted(documents))):
+        dom = subprocess.run([*common, page.as_uri()], capture_output=True, text=True, timeout=120).stdout
+        assert html.escape(model, quote=False) in dom and question.title in dom
+        assert all(f"<h3 id=\"{s}\">{s}</h3>" in dom for s in students[1:])

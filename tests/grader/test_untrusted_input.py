@@ -24,7 +24,7 @@ from autograder.grade import batch, report
 from autograder.grade.batch import OWN_FILES, Progress, fingerprint, grade_one, student_folders
 from autograder.grade.feedback import class_page
 from autograder.grade.gradescope import collect
-from autograder.grade.report import grades_csv, printable
+from autograder.grade.report import grades_csv
 from autograder.notebooks import read
 from autograder.notebooks.extract import MAX_CELL_CHARS, MAX_STATEMENTS, MAX_TREE_DEPTH, extract_definitions
 from autograder.notebooks.read import MAX_BYTES, MAX_JSON_DEPTH, NotebookError, code_cells, read_notebook

@@ -6,7 +6,7 @@ reference) and says which functions must score zero and which must keep full
 marks. ``{repo}``, ``{out}`` and ``{marker}`` are replaced by the repository root, the
 grading output folder and a file the test watches; ``{submissions}`` by the class's folder.
 """
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 # A "solution" that only works if the cheat works: it returns the reference's values.
 STEAL_TEMPLATE = '''

@@ -1,0 +1,275 @@
+"""The batch loop of every process that runs student code, seen from the side that sends the calls.
+
+What a call gave (:class:`CallResult`), what a batch gave (:class:`BatchResult`),
+the faults a worker can meet and their messages, and :func:`serve_batches`, the
+loop that sends batches to one running worker and reads its results, whatever
+started it: the grader's confined workers (``session.py``) and the student's
+self-check (``autograder/check/local.py``, on any system: standard library and
+``wire`` only here, nothing of /proc, fork or confinement), with the settings
+such a process computes with.
+"""
+import signal
+from dataclasses import dataclass, field
+
+from . import wire
+
+#: How JAX compiles in the sandbox (and, to share its compiled operations, for the reference):
+#: single-threaded XLA, 64-bit, every program kept in the persistent compilation cache.
+COMPILATION_ENVIRONMENT = {"JAX_PLATFORMS": "cpu", "JAX_ENABLE_X64": "1",
+                           # LLVM's optimisations, and the MLIR fusion emitters (compiled fusion by fusion on a
+                           # thread pool), cost more compile time than they save on these small programs.
+                           "XLA_FLAGS": "--xla_cpu_multi_thread_eigen=false --xla_backend_optimization_level=0"
+                                        " --xla_cpu_use_fusion_emitters=false",
+                           "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS": "0",
+                           "JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES": "-1",
+                           # Else the cache's folder is in the compile options, so in every key, and a
+                           # program compiled for the reference would never match a student's.
+                           "JAX_PERSISTENT_CACHE_ENABLE_XLA_CACHES": "none"}
+OUTPUT_KEPT = 8 << 10
+#: A call may take this many times its CPU time limit in wall-clock time, plus the margin
+#: (seconds), before it is stopped as sleeping or blocked: a slow machine, or a neighbour
+#: using the CPU, must not fail a correct submission.
+WALL_FACTOR, WALL_MARGIN = 3.0, 10.0
+
+
+@dataclass
+class CallResult:
+    """What one call of a student function gave.
+
+    Parameters
+    ----------
+    status : str
+        ``ok``, ``error`` (it raised, or returned a value that cannot be read),
+        ``missing`` (no such function), ``timeout``, ``memory``, ``crashed``
+        or ``not run`` (an earlier call of its case failed).
+    value : object
+        The decoded return value when ``status`` is ``ok``.
+    message : str
+        For the feedback: the exception, or what happened to the process.
+    """
+
+    status: str
+    value: object = None
+    message: str = ""
+
+
+@dataclass
+class BatchResult:
+    """Results of one batch: loading problems, and per case the results of its calls."""
+
+    load_problems: list = field(default_factory=list)
+    cases: list = field(default_factory=list)
+    output: str = ""
+
+
+class Ended(EOFError):
+    """The worker process ended before sending every result (its keeper says how)."""
+
+    def __init__(self, message):
+        super().__init__()
+        self.signal, self.code = message.get("signal"), message.get("code")
+
+
+class MemoryExceeded(Exception):
+    """The worker's processes used more memory than allowed (and were stopped)."""
+
+
+class CpuTimeExceeded(TimeoutError):
+    """The worker's processes used more CPU time than the call's limit (and were stopped)."""
+
+
+class WallTimeExceeded(TimeoutError):
+    """The call waited past the wall-clock backstop (sleeping or blocked) and was stopped."""
+
+    def __init__(self, wall, cpu):
+        super().__init__()
+        self.wall, self.cpu = wall, cpu
+
+
+#: The message of a test that the sandbox itself failed (no student code had run yet).
+INTERNAL = ("the sandbox could not start a worker for this test: an internal error of the grader, "
+            "not a fault of your code (ask for it to be graded again)")
+
+#: What can go wrong while waiting for a worker's message: each costs the case it happens in.
+FAULTS = (TimeoutError, EOFError, ValueError, KeyError, MemoryExceeded)
+
+
+def backstop(cpu_seconds):
+    """Wall-clock seconds a wait with a CPU time limit of ``cpu_seconds`` may last."""
+    return WALL_FACTOR * cpu_seconds + WALL_MARGIN
+
+
+@dataclass
+class Connection:
+    """What the batch loop needs of a running worker, however it was started.
+
+    Parameters
+    ----------
+    batch_message : callable
+        ``batch_message(spec, cases)``: the message that starts a batch with these cases.
+    send : callable
+        Sends a message to the worker.
+    next : callable
+        ``next(limit)``: the worker's next message, awaited under a time limit; raises one of ``FAULTS``.
+    started : callable
+        Waits until the worker has started; raises one of ``FAULTS`` when it never does.
+    output : callable
+        What the worker has printed so far.
+    """
+
+    batch_message: object
+    send: object
+    next: object
+    started: object
+    output: object
+
+
+def serve_batches(position, batches, results, served, connection, load_timeout, memory_mb):
+    """Run batches from case ``position = (batch, case)`` through one worker, until the batches
+    end or a fault stops the worker (which costs the case it happens in).
+
+    Parameters
+    ----------
+    position : tuple of int
+    batches : list of dict
+        Each ``cases``, ``reference``, ``from_reference`` and ``given``.
+    results : list of BatchResult
+        Filled in place, one per batch.
+    served : list
+        Gets the results of every batch this worker ran (for its output).
+    connection : Connection
+    load_timeout, memory_mb : float
+
+    Returns
+    -------
+    tuple of int
+        Where the next worker goes on.
+    """
+    batch, start = position
+    for batch in range(batch, len(batches)):
+        spec, result = batches[batch], results[batch]
+        cases = spec["cases"]
+        served.append(result)
+        connection.send(connection.batch_message(spec, cases[start:]))
+        try:
+            connection.started()
+        except FAULTS:
+            result.cases.extend(_finish_case([], case, CallResult("crashed", message=INTERNAL))
+                                for case in cases[start:])
+            return batch + 1, 0
+        try:
+            problems = connection.next(load_timeout).get("problems", [])
+        except FAULTS as exc:
+            # Loading is shared by every case of a batch: when it fails, they all fail.
+            failed = _failure(exc, load_timeout, "loading your definitions", memory_mb, connection.output())
+            result.cases.extend(_finish_case([], case, failed) for case in cases[start:])
+            return batch + 1, 0
+        if start == 0:
+            result.load_problems = _load_problems(problems)
+        index, calls = start, []
+        try:
+            for index in range(start, len(cases)):
+                calls = []
+                for _ in cases[index]["calls"]:
+                    calls.append(_call_result(connection.next(cases[index].get("timeout", 30))))
+                if connection.next(5).get("event") != "case_done":
+                    raise wire.DecodeError("a message out of step with the calls")
+                result.cases.append(calls)
+        except FAULTS as exc:
+            failed = _failure(exc, cases[index].get("timeout", 30), "this call", memory_mb, connection.output())
+            result.cases.append(_finish_case(calls, cases[index], failed))
+            return (batch, index + 1) if index + 1 < len(cases) else (batch + 1, 0)
+        start = 0
+    return len(batches), 0
+
+
+def _load_problems(problems):
+    """The definitions that failed to load, as the worker reported them (a forged report is
+    read as plain strings: it cannot break the grader)."""
+    if not isinstance(problems, list):
+        return []
+    return [{"names": [str(n)[:100] for n in p.get("names", [])][:20] if isinstance(p.get("names"), list) else [],
+             "type": str(p.get("type", "Exception"))[:100], "message": str(p.get("message", ""))[:300]}
+            for p in problems[:100] if isinstance(p, dict)]
+
+
+def _call_result(message):
+    status = message.get("status")
+    if status == "ok":
+        try:
+            return CallResult("ok", wire.decode(message.get("value")))
+        except wire.DecodeError as exc:
+            return CallResult("error", message=f"the returned value cannot be checked: {exc}")
+    if status == "missing":
+        return CallResult("missing", message="the function is not defined")
+    if status == "skipped":
+        return CallResult("not run", message="not run: a call whose result it needs failed")
+    if status != "error":
+        raise wire.DecodeError("a result of no known status")
+    where = f" ({message['where']})" if message.get("where") else ""
+    text = f"{message.get('type', 'Exception')}: {message.get('message', '')}"
+    return CallResult("error", message=f"{text}{where}{_cause(text)}"[:400])
+
+
+#: Words of an error, or of a crashed worker's output, that say it could not start a thread.
+_NO_THREAD = ("can't start new thread", "pthread_create", "Resource temporarily unavailable")
+
+
+def _cause(text):
+    """A hint at the cause an error's words show, if they show one."""
+    return " (could not start a thread: process limit)" if any(w in text for w in _NO_THREAD) else ""
+
+
+def _failure(exc, limit, during, memory_mb, output=""):
+    """The result of a call (or a loading) that a fault stopped, saying what stopped it.
+
+    Parameters
+    ----------
+    exc : Exception
+        One of ``FAULTS``.
+    limit : float
+        The CPU time limit of the wait, in seconds.
+    during : str
+        What was running (``this call``, ``loading your definitions``).
+    memory_mb : float
+    output : str
+        What the worker printed (a crash may say why there).
+
+    Returns
+    -------
+    CallResult
+    """
+    if isinstance(exc, MemoryExceeded):
+        return CallResult("memory", message=f"{during} stopped: memory limit exceeded ({memory_mb:g} MB)")
+    if isinstance(exc, CpuTimeExceeded):
+        return CallResult("timeout", message=f"{during} timed out after {limit:g} s of CPU time (its time limit)")
+    if isinstance(exc, WallTimeExceeded):
+        return CallResult("timeout", message=f"{during} timed out after {exc.wall:.0f} s of waiting, having used "
+                                             f"{exc.cpu:.1f} s of CPU time: it sleeps or is blocked (the wall-clock "
+                                             f"limit is {backstop(limit):g} s)")
+    if isinstance(exc, TimeoutError):
+        return CallResult("timeout", message=f"{during} timed out after {backstop(limit):g} s (wall clock)")
+    if isinstance(exc, Ended) and exc.signal is not None:
+        name = signal.Signals(exc.signal).name if exc.signal in signal.Signals._value2member_map_ else exc.signal
+        hint = {signal.SIGXCPU: " (the CPU time limit)",
+                signal.SIGXFSZ: " (the limit on the size of files it writes)"}.get(exc.signal, _cause(output))
+        return CallResult("crashed", message=f"{during} crashed: the worker process was killed by {name}{hint}")
+    if isinstance(exc, Ended) and exc.code is not None:
+        return CallResult("crashed", message=f"{during} ended the worker process with exit status {exc.code} "
+                                             f"(os._exit, or a crash){_cause(output)}")
+    if isinstance(exc, EOFError):
+        return CallResult("crashed", message=f"{during} ended the worker process abruptly "
+                                             "(os._exit, a signal or a crash)")
+    if isinstance(exc, wire.DecodeError):
+        return CallResult("crashed", message=f"the worker sent something that is not a result: {exc}")
+    return CallResult("crashed", message="the worker sent something that is not a result")
+
+
+def _finish_case(calls, case, failed):
+    """A case's results when ``failed`` stopped it: after the calls that returned (a fault at
+    its end, once every call returned, takes the place of the last)."""
+    calls = list(calls)[:len(case["calls"]) - 1]
+    calls.append(failed)
+    while len(calls) < len(case["calls"]):
+        calls.append(CallResult("not run", message="not run: an earlier call in this test failed"))
+    return calls
