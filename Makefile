@@ -23,6 +23,7 @@ $(VENV)/.installed: pyproject.toml
 	touch $@
 
 test: install
+	$(PY) -m ruff check autograder solutions tests bench
 	MPLBACKEND=Agg $(PY) -m pytest
 
 # Gradescope played from nothing (root, debootstrap; a few minutes): the zip's setup.sh on a
