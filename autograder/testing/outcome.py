@@ -11,7 +11,7 @@ class Outcome:
     Parameters
     ----------
     test : autograder.testing.spec.Test
-    student : list of autograder.sandbox.session.CallResult
+    student : list of autograder.sandbox.batches.CallResult
     reference_module : module
         The ``solutions`` module of the notebook.
     expected : dict, optional

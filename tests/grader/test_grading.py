@@ -13,7 +13,8 @@ from autograder.grade.hidden import hidden_tests
 from autograder.grade.runner import grade_notebook
 from autograder.notebooks.source import node_source
 from autograder.testing.run import test_name as full_name
-from autograder.sandbox.session import BatchResult, CallResult, Sandbox
+from autograder.sandbox.batches import BatchResult, CallResult
+from autograder.sandbox.session import Sandbox
 from autograder.assign.mutants import MUTANTS, rounds
 
 ALTERNATIVES = Path(__file__).parent / "alternatives"

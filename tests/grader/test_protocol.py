@@ -15,7 +15,7 @@ from autograder.catalog import BY_STEM, REPO_ROOT
 from autograder.grade.hidden import hidden_tests
 from autograder.grade.references import given_chunks, reference_chunks
 from autograder.grade.runner import grade_notebook
-from autograder.sandbox import session, wire
+from autograder.sandbox import batches, session, wire
 from autograder.sandbox.session import Sandbox
 from autograder.testing.run import test_name as full_name
 
@@ -110,7 +110,7 @@ def test_a_busy_call_is_stopped_by_its_cpu_time(sandbox):
     batch, took = timed(sandbox, [CLOCKS], [case("spin", timeout=1)])
     assert batch.cases[0][0].status == "timeout"
     assert "timed out after 1 s of CPU time" in batch.cases[0][0].message
-    assert took < session.backstop(1)
+    assert took < batches.backstop(1)
 
 
 def test_a_sleeping_call_is_stopped_by_the_wall_clock_backstop(sandbox, monkeypatch):
@@ -345,4 +345,4 @@ def test_a_worker_that_never_starts_is_reported_as_the_graders_fault(monkeypatch
             return pid, payload_w, results_r, output_r
         monkeypatch.setattr(sb.zygote, "fork", silent_fork)
         batch = sb.run([chunk("def seven():\n    return 7\n", ["seven"])], [case("seven")])
-    assert batch.cases[0][0].message == session.INTERNAL
+    assert batch.cases[0][0].message == batches.INTERNAL

@@ -19,7 +19,7 @@ from autograder.grade.expected import ensure_expected, load_expected
 from autograder.grade.hidden import hidden_tests
 from autograder.grade.hidden import unicycle_optimal_control as hidden
 from autograder.grade.runner import Reference
-from autograder.sandbox.session import BatchResult, CallResult
+from autograder.sandbox.batches import BatchResult, CallResult
 from autograder.testing import pictures
 from autograder.testing.budget import OverBudget, within
 from autograder.testing.compare import mismatch
