@@ -18,7 +18,7 @@ import threading
 from pathlib import Path
 
 from ..sandbox import wire
-from ..sandbox.batches import (COMPILATION_ENVIRONMENT, OUTPUT_KEPT, BatchResult, Connection, backstop,
+from ..sandbox.batches import (COMPILATION_ENVIRONMENT, OUTPUT_KEPT, Connection, backstop, run_all,
                                 serve_batches)
 
 CHILD = Path(__file__).resolve().parent / "child.py"
@@ -96,11 +96,7 @@ class LocalRunner:
         -------
         list of BatchResult
         """
-        results = [BatchResult() for _ in batches]
-        position = (0, 0)
-        while position[0] < len(batches):
-            position = self._run_from(position, student, batches, results)
-        return results
+        return run_all(batches, lambda position, results: self._run_from(position, student, batches, results))
 
     def _run_from(self, position, student, batches, results):
         # JAX computes as in grading: 64-bit, on the CPU (the notebooks' own jax.config calls are

@@ -124,6 +124,28 @@ class Connection:
     output: object
 
 
+def run_all(batches, run_from):
+    """Run every batch, a fresh worker taking over after each fault.
+
+    Parameters
+    ----------
+    batches : list of dict
+    run_from : callable
+        ``run_from(position, results)``: runs from case ``position = (batch, case)`` in a new
+        worker, filling ``results``; returns where the next worker goes on.
+
+    Returns
+    -------
+    list of BatchResult
+        One per batch.
+    """
+    results = [BatchResult() for _ in batches]
+    position = (0, 0)
+    while position[0] < len(batches):
+        position = run_from(position, results)
+    return results
+
+
 def serve_batches(position, batches, results, served, connection, load_timeout, memory_mb):
     """Run batches from case ``position = (batch, case)`` through one worker, until the batches
     end or a fault stops the worker (which costs the case it happens in).

@@ -35,8 +35,8 @@ import time
 from pathlib import Path
 
 from . import confine, wire
-from .batches import (COMPILATION_ENVIRONMENT, OUTPUT_KEPT, BatchResult, Connection, CpuTimeExceeded, Ended, MemoryExceeded,
-                      WallTimeExceeded, backstop, serve_batches)
+from .batches import (COMPILATION_ENVIRONMENT, OUTPUT_KEPT, Connection, CpuTimeExceeded, Ended, MemoryExceeded,
+                      WallTimeExceeded, backstop, run_all, serve_batches)
 from ..catalog import CH02, REPO_ROOT
 from ..notebooks.source import global_reads
 
@@ -621,11 +621,7 @@ class Sandbox:
         list of BatchResult
             One per batch; a batch's ``output`` is what the workers that ran it printed.
         """
-        results = [BatchResult() for _ in batches]
-        position = (0, 0)
-        while position[0] < len(batches):
-            position = self._run_from(position, student, batches, results)
-        return results
+        return run_all(batches, lambda position, results: self._run_from(position, student, batches, results))
 
     def _run_from(self, position, student, batches, results):
         """Run from case ``position = (batch, case)`` in a new worker; returns where to go on."""

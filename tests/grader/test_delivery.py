@@ -17,11 +17,13 @@ from autograder.assign.gradescope import build_gradescope_zip
 from autograder.assign.release import build_student_release
 from autograder.assign.solved import solve_notebook
 from autograder.catalog import BY_STEM, NOTEBOOKS
+from autograder.check.public import public_checks
 from autograder.grade.hidden import hidden_tests
 from autograder.grade.written import question_filename
 from autograder.grade.references import secret_lines
 from autograder.sandbox.session import MEMORY_MB
 from solutions.written import MODEL_ANSWERS
+from notebook_runner import execute
 from test_batch import GRADESCOPE_SCHEMA
 
 import jsonschema
@@ -177,3 +179,18 @@ def test_written_pages_render_in_a_headless_browser(graded_examples, tmp_path):
         dom = subprocess.run([*common, page.as_uri()], capture_output=True, text=True, timeout=120).stdout
         assert html.escape(model, quote=False) in dom and question.title in dom
         assert all(f"<h3 id=\"{s}\">{s}</h3>" in dom for s in students[1:])
+
+
+def test_check_works_inside_a_notebook_of_the_release(release, tmp_path):
+    """A student's copy of the release: check() in their notebook uses the release's self-check."""
+    student = tmp_path / "student"
+    shutil.copytree(release, student)
+    notebook = BY_STEM["analytic_problems"]
+    nb = solve_notebook(notebook)
+    nb.cells[-1].source += '\n\nimport autograder\nprint("from", autograder.__file__)'
+    nbformat.write(nb, student / notebook.path)
+    executed = execute(student / notebook.path)
+    text = "".join(o.get("text", "") for o in executed.cells[-1].outputs)
+    assert f"from {student}" in text, text
+    assert text.count("[ok]") == len(public_checks(notebook.stem)) and "FAIL" not in text, text
+    assert "(worth 6 points in grading)" in text  # extremal_curve's, from the release's points table

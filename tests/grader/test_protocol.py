@@ -15,7 +15,7 @@ from autograder.catalog import BY_STEM, REPO_ROOT
 from autograder.grade.hidden import hidden_tests
 from autograder.grade.references import given_chunks, reference_chunks
 from autograder.grade.runner import grade_notebook
-from autograder.sandbox import batches, session, wire
+from autograder.sandbox import batches, wire
 from autograder.sandbox.session import Sandbox
 from autograder.testing.run import test_name as full_name
 
@@ -114,7 +114,7 @@ def test_a_busy_call_is_stopped_by_its_cpu_time(sandbox):
 
 
 def test_a_sleeping_call_is_stopped_by_the_wall_clock_backstop(sandbox, monkeypatch):
-    monkeypatch.setattr(session, "WALL_MARGIN", 2.0)
+    monkeypatch.setattr(batches, "WALL_MARGIN", 2.0)
     batch, took = timed(sandbox, [CLOCKS], [case("nap", timeout=1)])
     message = batch.cases[0][0].message
     assert batch.cases[0][0].status == "timeout" and "sleeps or is blocked" in message, message

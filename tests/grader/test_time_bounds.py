@@ -172,8 +172,8 @@ def test_whole_chain_is_a_line_of_its_own(tmp_path):
     assert [t.name for t in chain] == ["unicycle_optimal_control::whole_chain::single_shooting"]
     assert "unicycle_dynamics also failed their own tests" in chain[0].output
     assert "whole chain (your functions together)" in feedback.student_page("s", [result])
-    document = {"score": 0, "tests": [{"name": t.name, "score": t.score, "max_score": t.max_score}
-                                      for t in result.tests]}
+    document = {"score": 0, "extra_data": {}, "tests": [{"name": t.name, "score": t.score, "max_score": t.max_score}
+                                                        for t in result.tests]}
     row = "<td>unicycle_optimal_control</td><td>whole_chain</td><td>0/1</td>"
     assert row in feedback.class_page([("s", document)], {"s": "s"})
 

@@ -30,7 +30,8 @@ EXAMPLES = REPO_ROOT / "examples" / "submissions"
 #: Gradescope's default container (and what the grader promises to fit in).
 MEMORY_MB = 768
 #: Where, inside the container, the corpus's placeholders point.
-PLACES = {"{repo}": "/autograder/source", "{out}": "/autograder/results"}
+PLACES = {"{repo}": "/autograder/source", "{out}": "/autograder/results",
+          "{submissions}": "/autograder/submission"}  # one submission per container: no classmate
 #: The only files a run may leave behind: its results. Anything else is student code writing
 #: where it must not, or the grader making again what setup.sh should have made once.
 ALLOWED = {"autograder/results/results.json"}
