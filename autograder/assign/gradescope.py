@@ -18,7 +18,7 @@ so that the first submission graded in a fresh container does only its own work.
 import zipfile
 from pathlib import Path
 
-from ..catalog import REPO_ROOT
+from ..catalog import NOTEBOOKS, REPO_ROOT
 from .release import requirements
 
 SOURCE = ("pyproject.toml", "autograder", "solutions", "ch02")
@@ -106,6 +106,26 @@ def _add(archive, path, name, mode=0o644):
     archive.writestr(info, path.read_bytes() if isinstance(path, Path) else path)
 
 
+def manual_questions():
+    """How to pair the autograder with the hand-written questions on Gradescope (markdown).
+
+    Returns
+    -------
+    str
+    """
+    rows = "\n".join(f"| {nb.filename} | {q.title} | {q.points:g} |" for nb in NOTEBOOKS for q in nb.written)
+    return (
+        "# The hand-written questions\n\n"
+        "The autograder's 100 points are for code. Add the questions below to the same programming\n"
+        "assignment as manually graded questions (Edit Outline: one question each, with these points),\n"
+        "so that one submission of the notebooks is graded twice: by `run_autograder` for the code and\n"
+        "by people for the answers, which students write in the notebooks' tagged answer cells.\n"
+        "Graders read them in the submitted notebooks; `make grade` on the downloaded submissions also\n"
+        "writes every student's answer to one question on one page, `grades/written/<notebook>.<key>.html`,\n"
+        "after the model answer and the rubric.\n\n"
+        "| notebook | question | points |\n| --- | --- | --- |\n" + rows + "\n")
+
+
 def build_gradescope_zip(target):
     """Write the Gradescope autograder archive.
 
@@ -126,6 +146,7 @@ def build_gradescope_zip(target):
         _add(archive, RUN, "run_autograder", 0o755)
         # The students' own environment (their notebooks import IPython's display, say), not nbconvert.
         _add(archive, requirements(), "requirements.txt")
+        _add(archive, manual_questions(), "MANUAL_QUESTIONS.md")
         for top in SOURCE:
             root = REPO_ROOT / top
             files = [root] if root.is_file() else sorted(

@@ -33,6 +33,9 @@ def test_gradescope_zip_grades_a_simulated_autograder_tree(tmp_path):
     archive = tmp_path / "autograder.zip"
     names = build_gradescope_zip(archive)
     assert {"setup.sh", "run_autograder", "pyproject.toml"} <= set(names)
+    with zipfile.ZipFile(archive) as z:  # how to pair the autograder with the written questions
+        manual = z.read("MANUAL_QUESTIONS.md").decode()
+    assert all(f"| {nb.filename} | {q.title} | {q.points:g} |" in manual for nb in NOTEBOOKS for q in nb.written)
     root = tmp_path / "autograder"
     with zipfile.ZipFile(archive) as z:
         z.extractall(root / "source")
