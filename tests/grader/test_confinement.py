@@ -5,6 +5,7 @@ with a secret in its environment, and one student function reports what the
 worker sees and what it can do; each test checks one protection.
 """
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -237,7 +238,11 @@ def test_the_checkout_and_classmates_are_out_of_sight(view):
 
 def test_nothing_is_writable_but_the_work_folder_and_the_cache(view):
     created = view["seen"]["create"]
-    assert set(created.values()) <= {"EROFS", "ENOENT", "EACCES"}, created
+    # Inside the worker, /tmp is its own tmpfs: a checkout that lives in the host's /tmp shows there
+    # as the folders its read-only mounts need, writable in that tmpfs and nowhere else.
+    outside = {path: result for path, result in created.items() if not path.startswith("/tmp/")}
+    assert set(outside.values()) <= {"EROFS", "ENOENT", "EACCES"}, outside
+    assert not [path for path in created if os.path.exists(os.path.join(path, "probe.txt"))]  # none on the host
     assert view["seen"]["cache"] == "done"
 
 
