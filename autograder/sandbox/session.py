@@ -228,7 +228,7 @@ def _scanned_children():
 
 
 def tree_usage(root):
-    """Resident memory and CPU time of a process and all its descendants.
+    """Memory and CPU time of a process and all its descendants.
 
     Parameters
     ----------
@@ -239,22 +239,35 @@ def tree_usage(root):
     -------
     pids : list of int
         The processes of the tree.
-    resident_mb : float
-        Their resident memory (shared pages counted in each process), in MB.
+    memory_mb : float
+        Their proportional set size (a page shared by n processes counts 1/n in each: the
+        zygote's libraries, inherited by every process a worker forks, count once), in MB;
+        their resident memory where the kernel gives no PSS.
     cpu_seconds : float
         Their user and system time, with that of their children that have
         ended and were waited for (utime + stime + cutime + cstime).
     """
-    pids, pages, ticks = process_tree(root), 0, 0
+    pids, kilobytes, ticks = process_tree(root), 0, 0
     for pid in pids:
         try:
             with open(f"/proc/{pid}/stat") as handle:
                 fields = handle.read().rsplit(")", 1)[1].split()
             ticks += sum(int(f) for f in fields[11:15])
-            pages += int(fields[21])
+            kilobytes += _pss_kb(pid, int(fields[21]))
         except (OSError, IndexError, ValueError):
             continue
-    return pids, pages * _PAGE / 2**20, ticks / _TICK
+    return pids, kilobytes / 1024, ticks / _TICK
+
+
+def _pss_kb(pid, resident_pages):
+    try:
+        with open(f"/proc/{pid}/smaps_rollup") as handle:
+            for line in handle:
+                if line.startswith("Pss:"):
+                    return int(line.split()[1])
+    except OSError:
+        pass
+    return resident_pages * _PAGE // 1024
 
 
 def _kill_tree(pids):
