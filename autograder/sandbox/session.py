@@ -41,7 +41,7 @@ from ..catalog import CH02, REPO_ROOT
 from ..notebooks.source import global_reads
 
 HERE = Path(__file__).resolve().parent
-#: Resident memory (shared pages included) a worker and its children may use. Correct JAX
+#: Memory (PSS: a page shared by n processes counts 1/n in each) a worker and its children may use. Correct JAX
 #: shooting code needs 500-700 MB while it compiles; grading the reference submission peaks
 #: near 570 MB for the whole process tree (bench/benchmark.py).
 MEMORY_MB = 1000
@@ -280,14 +280,14 @@ class _Watchdog(threading.Thread):
 
     The reader arms it for each message it awaits (:meth:`arm`) with that wait's
     CPU time limit; the watchdog stops the whole tree when it holds more
-    resident memory than allowed, has used more CPU time than the limit since
+    memory (PSS) than allowed, has used more CPU time than the limit since
     it was armed, or has waited past the wall-clock backstop, and keeps why in
     ``verdict`` (an exception for the reader to raise).
 
     Parameters
     ----------
     memory_mb : float
-        Resident memory the tree may hold.
+        Memory (PSS) the tree may hold.
     """
 
     def __init__(self, memory_mb):
@@ -562,7 +562,7 @@ class Sandbox:
     load_timeout : float
         Seconds of CPU time a child may take to load the student's definitions.
     memory_mb : float
-        Resident memory a child and all its processes may use together.
+        Memory (PSS) a child and all its processes may use together.
     seed_cache : pathlib.Path, optional
         A folder of compiled programs copied into the cache first.
     """
