@@ -113,10 +113,10 @@ def student_readme():
     """
     from ..grade.hidden import hidden_tests
     from ..sandbox.session import MEMORY_MB
-    rows, timeouts = [], []
+    rows, by_notebook = [], function_points()
+    timeouts = [t.timeout for nb in NOTEBOOKS for t in hidden_tests(nb.stem)]
     for nb in NOTEBOOKS:
-        timeouts += [t.timeout for t in hidden_tests(nb.stem)]
-        points = function_points()[nb.stem]
+        points = by_notebook[nb.stem]
         functions = ", ".join(f"`{f}` ({points.get(f, 0):g})" for f in nb.graded)
         chain = sum(p for f, p in points.items() if f not in nb.graded)
         rows.append(f"| `{nb.path}` | {functions}{f'; whole chain ({chain:g})' if chain else ''} "
@@ -127,7 +127,7 @@ def student_readme():
     low = project["requires-python"].split(",")[0].lstrip(">=")
     return STUDENT_README.format(
         python=f"{low} or newer", packages=", ".join(_names(requirements())), table=table,
-        code_points=sum(t.points for nb in NOTEBOOKS for t in hidden_tests(nb.stem)),
+        code_points=sum(sum(points.values()) for points in by_notebook.values()),
         fastest=min(timeouts), slowest=max(timeouts), memory=MEMORY_MB,
         written_points=sum(q.points for nb in NOTEBOOKS for q in nb.written), written=written,
         filenames=", ".join(f"`{nb.filename}`" for nb in NOTEBOOKS))
