@@ -3,18 +3,17 @@
 Started by :mod:`autograder.check.local` as ``python child.py`` on any system:
 no fork, no /proc, no file descriptors passed, no confinement (the code is the
 student's own, on their own machine). It reads the student's chunks and then
-one batch per line on standard input, and writes the results as JSON lines on
+one batch per line on standard input (:mod:`autograder.sandbox.messages`), and writes the results as JSON lines on
 its standard output; what the student's code prints goes to standard error.
 """
-import json
 import os
 import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path[:0] = [os.path.join(HERE, os.pardir, "sandbox"),  # calls and wire
+sys.path[:0] = [os.path.join(HERE, os.pardir, "sandbox"),  # calls, messages and wire
                 os.path.join(HERE, os.pardir, os.pardir, "ch02")]  # what the notebooks import: utils, check
 import calls  # noqa: E402
-import wire  # noqa: E402
+import messages  # noqa: E402
 
 
 def main():
@@ -22,9 +21,8 @@ def main():
     os.dup2(2, 1)  # the student's prints must not mix with the results
     sys.stdout = sys.stderr
     stream = sys.stdin.buffer
-    setup = json.loads(stream.readline())
-    calls.serve(setup["student"], stream,
-                lambda message: results.write(message if isinstance(message, bytes) else wire.dumps(message)))
+    setup = messages.read_graders("setup", stream.readline())
+    calls.serve(setup["student"], stream, results.write)
 
 
 if __name__ == "__main__":

@@ -17,7 +17,7 @@ import tempfile
 import threading
 from pathlib import Path
 
-from ..sandbox import wire
+from ..sandbox import messages, wire
 from ..sandbox.batches import (COMPILATION_ENVIRONMENT, OUTPUT_KEPT, Connection, backstop, run_all,
                                 serve_batches)
 
@@ -25,7 +25,7 @@ CHILD = Path(__file__).resolve().parent / "child.py"
 
 
 class _Reader(threading.Thread):
-    """Reads a child's results, one JSON line at a time, into a queue (EOF as None)."""
+    """Reads a child's results, one line at a time, into a queue (EOF as None)."""
 
     def __init__(self, stream):
         super().__init__(daemon=True)
@@ -48,7 +48,7 @@ class _Reader(threading.Thread):
             raise EOFError
         if not line.endswith(b"\n"):
             raise wire.DecodeError(f"a message over the size limit ({wire.MAX_MESSAGE} bytes)")
-        return wire.loads(line)
+        return messages.read(line[:-1])
 
 
 class _Output(threading.Thread):
@@ -107,21 +107,20 @@ class LocalRunner:
                                    stderr=subprocess.PIPE, cwd=self.scratch, env=env)
         reader, output = _Reader(process.stdout), _Output(process.stderr)
 
-        def send(message):
+        def send(line):
             try:
-                process.stdin.write(wire.dumps(message))
+                process.stdin.write(line)
                 process.stdin.flush()
             except OSError:  # the child has ended: reading its results says how
                 pass
 
         def batch_message(spec, cases):
             assert not (spec["reference"] or spec["from_reference"] or spec["given"]), "no reference here"
-            return {"cases": cases}
+            return messages.batch(cases)
 
-        send({"student": student})
-        served = []
+        send(messages.setup(student))
         try:
-            return serve_batches(position, batches, results, served,
+            return serve_batches(position, batches, results,
                                  Connection(batch_message, send, reader.next, lambda: None, output.text),
                                  self.load_timeout, memory_mb=0)
         finally:
@@ -130,8 +129,6 @@ class LocalRunner:
             for stream in (process.stdin, process.stdout, process.stderr):
                 stream.close()
             output.join(timeout=5)
-            for result in served:
-                result.output += output.text()
 
     def cleanup(self):
         """Remove the scratch folder."""

@@ -4,14 +4,14 @@ What a call gave (:class:`CallResult`), what a batch gave (:class:`BatchResult`)
 the faults a worker can meet and their messages, and :func:`serve_batches`, the
 loop that sends batches to one running worker and reads its results, whatever
 started it: the grader's confined workers (``session.py``) and the student's
-self-check (``autograder/check/local.py``, on any system: standard library and
-``wire`` only here, nothing of /proc, fork or confinement), with the settings
-such a process computes with.
+self-check (``autograder/check/local.py``, on any system: standard library,
+``wire`` and ``messages`` only here, nothing of /proc, fork or confinement),
+with the settings such a process computes with.
 """
 import signal
 from dataclasses import dataclass, field
 
-from . import wire
+from . import messages, wire
 
 #: How JAX compiles in the sandbox (and, to share its compiled operations, for the reference):
 #: single-threaded XLA, 64-bit, every program kept in the persistent compilation cache.
@@ -40,8 +40,10 @@ class CallResult:
     ----------
     status : str
         ``ok``, ``error`` (it raised, or returned a value that cannot be read),
-        ``missing`` (no such function), ``timeout``, ``memory``, ``crashed``
-        or ``not run`` (an earlier call of its case failed).
+        ``missing`` (no such function), ``timeout`` (CPU time, or the wall-clock
+        backstop), ``memory`` (the memory limit), ``crashed`` (the worker ended,
+        sent what is not a result, or never started) or ``not run`` (a call it
+        needs failed, or an earlier call of its case stopped the case).
     value : object
         The decoded return value when ``status`` is ``ok``.
     message : str
@@ -59,15 +61,20 @@ class BatchResult:
 
     load_problems: list = field(default_factory=list)
     cases: list = field(default_factory=list)
-    output: str = ""
 
 
 class Ended(EOFError):
-    """The worker process ended before sending every result (its keeper says how)."""
+    """The worker process ended before sending every result (its keeper says how).
+
+    Parameters
+    ----------
+    message : dict
+        The keeper's ``ended`` message: the ``signal`` that killed the worker, or its exit ``code``.
+    """
 
     def __init__(self, message):
         super().__init__()
-        self.signal, self.code = message.get("signal"), message.get("code")
+        self.signal, self.code = message["signal"], message["code"]
 
 
 class MemoryExceeded(Exception):
@@ -106,11 +113,12 @@ class Connection:
     Parameters
     ----------
     batch_message : callable
-        ``batch_message(spec, cases)``: the message that starts a batch with these cases.
+        ``batch_message(spec, cases)``: the line (:func:`messages.batch`) that starts a batch with these cases.
     send : callable
-        Sends a message to the worker.
+        Sends a line to the worker.
     next : callable
-        ``next(limit)``: the worker's next message, awaited under a time limit; raises one of ``FAULTS``.
+        ``next(limit)``: the worker's next message (:func:`messages.read`), awaited under a time
+        limit; raises one of ``FAULTS``.
     started : callable
         Waits until the worker has started; raises one of ``FAULTS`` when it never does.
     output : callable
@@ -146,7 +154,7 @@ def run_all(batches, run_from):
     return results
 
 
-def serve_batches(position, batches, results, served, connection, load_timeout, memory_mb):
+def serve_batches(position, batches, results, connection, load_timeout, memory_mb):
     """Run batches from case ``position = (batch, case)`` through one worker, until the batches
     end or a fault stops the worker (which costs the case it happens in).
 
@@ -157,10 +165,11 @@ def serve_batches(position, batches, results, served, connection, load_timeout, 
         Each ``cases``, ``reference``, ``from_reference`` and ``given``.
     results : list of BatchResult
         Filled in place, one per batch.
-    served : list
-        Gets the results of every batch this worker ran (for its output).
     connection : Connection
-    load_timeout, memory_mb : float
+    load_timeout : float
+        CPU seconds the worker may take to load the student's definitions.
+    memory_mb : float
+        The memory limit, for the messages (0 where there is none).
 
     Returns
     -------
@@ -171,7 +180,6 @@ def serve_batches(position, batches, results, served, connection, load_timeout, 
     for batch in range(batch, len(batches)):
         spec, result = batches[batch], results[batch]
         cases = spec["cases"]
-        served.append(result)
         connection.send(connection.batch_message(spec, cases[start:]))
         try:
             connection.started()
@@ -180,7 +188,7 @@ def serve_batches(position, batches, results, served, connection, load_timeout, 
                                 for case in cases[start:])
             return batch + 1, 0
         try:
-            problems = connection.next(load_timeout).get("problems", [])
+            problems = messages.expect(connection.next(load_timeout), "loaded")["problems"]
         except FAULTS as exc:
             # Loading is shared by every case of a batch: when it fails, they all fail.
             failed = _failure(exc, load_timeout, "loading your definitions", memory_mb, connection.output())
@@ -193,12 +201,11 @@ def serve_batches(position, batches, results, served, connection, load_timeout, 
             for index in range(start, len(cases)):
                 calls = []
                 for _ in cases[index]["calls"]:
-                    calls.append(_call_result(connection.next(cases[index].get("timeout", 30))))
-                if connection.next(5).get("event") != "case_done":
-                    raise wire.DecodeError("a message out of step with the calls")
+                    calls.append(_call_result(messages.expect(connection.next(cases[index]["timeout"]), "result")))
+                messages.expect(connection.next(5), "case_done")
                 result.cases.append(calls)
         except FAULTS as exc:
-            failed = _failure(exc, cases[index].get("timeout", 30), "this call", memory_mb, connection.output())
+            failed = _failure(exc, cases[index]["timeout"], "this call", memory_mb, connection.output())
             result.cases.append(_finish_case(calls, cases[index], failed))
             return (batch, index + 1) if index + 1 < len(cases) else (batch + 1, 0)
         start = 0
@@ -206,30 +213,26 @@ def serve_batches(position, batches, results, served, connection, load_timeout, 
 
 
 def _load_problems(problems):
-    """The definitions that failed to load, as the worker reported them (a forged report is
-    read as plain strings: it cannot break the grader)."""
-    if not isinstance(problems, list):
-        return []
-    return [{"names": [str(n)[:100] for n in p.get("names", [])][:20] if isinstance(p.get("names"), list) else [],
-             "type": str(p.get("type", "Exception"))[:100], "message": str(p.get("message", ""))[:300]}
-            for p in problems[:100] if isinstance(p, dict)]
+    """The definitions that failed to load, as the worker reported them (checked by
+    :func:`messages.read`), cut to a length the feedback can show."""
+    return [{"names": [n[:100] for n in p["names"][:20]], "type": p["type"][:100], "message": p["message"][:300]}
+            for p in problems[:100]]
 
 
 def _call_result(message):
-    status = message.get("status")
+    """The :class:`CallResult` of a ``result`` message (checked by :func:`messages.read`)."""
+    status = message["status"]
     if status == "ok":
         try:
-            return CallResult("ok", wire.decode(message.get("value")))
+            return CallResult("ok", wire.decode(message["value"]))
         except wire.DecodeError as exc:
             return CallResult("error", message=f"the returned value cannot be checked: {exc}")
     if status == "missing":
         return CallResult("missing", message="the function is not defined")
     if status == "skipped":
         return CallResult("not run", message="not run: a call whose result it needs failed")
-    if status != "error":
-        raise wire.DecodeError("a result of no known status")
-    where = f" ({message['where']})" if message.get("where") else ""
-    text = f"{message.get('type', 'Exception')}: {message.get('message', '')}"
+    where = f" ({message['where']})" if message["where"] else ""
+    text = f"{message['type']}: {message['message']}"
     return CallResult("error", message=f"{text}{where}{_cause(text)}"[:400])
 
 

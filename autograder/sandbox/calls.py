@@ -1,17 +1,18 @@
 """Loading a student's code and running its calls: what every process that runs student code does.
 
-Standard library and ``wire`` only, and nothing of confinement, so that the
-sandbox's workers (``inside.py``) and the student's self-check (a plain child
-process, on any system) run student code the same way. Trusted chunks (the
-reference, the given code and drivers) may arrive as compiled code objects.
+Standard library, ``wire`` and ``messages`` only, and nothing of confinement,
+so that the sandbox's workers (``inside.py``) and the student's self-check (a
+plain child process, on any system) run student code the same way. Trusted
+chunks (the reference, the given code and drivers) arrive as compiled code
+objects.
 """
 import base64
-import json
 import marshal
 import sys
 import traceback
 import warnings
 
+import messages
 import wire
 
 _FAILED = object()
@@ -26,10 +27,14 @@ def serve(student_chunks, stream, send):
     student_chunks : list of dict
         The student's chunks (``cell``, ``line``, ``names``, ``source``), loaded afresh per batch.
     stream : binary file
-        Batch messages: ``cases``, and optionally ``reference``, ``from_reference``, ``given``,
-        ``given_reads``, ``given_exports``.
+        ``batch`` messages (:mod:`messages`), one a line.
     send : callable
-        Sends one message (a dict, or a line of bytes already encoded).
+        Sends one message's line (bytes).
+
+    Raises
+    ------
+    wire.DecodeError
+        When a line is not a ``batch`` message (a fault of the grader's).
     """
     reference = {"__name__": "reference"}
     settings = process_settings()
@@ -38,16 +43,16 @@ def serve(student_chunks, stream, send):
         if not line:
             break
         restore(settings)  # what one batch's calls changed there, the next batch does not inherit
-        group = json.loads(line)
+        group = messages.read_graders("batch", line)
         del line
-        load(group.pop("reference", []), reference, "<reference>")
+        load(group.pop("reference"), reference, "<reference>")
         student = {"__name__": "__main__"}  # afresh: names taken from the reference before are the student's again
         problems = load(student_chunks, student, "<cell {cell}>")
-        for name in group.get("from_reference", []):
+        for name in group["from_reference"]:
             if name in reference:
                 student[name] = reference[name]
         load_given(group, student)
-        send({"event": "loaded", "problems": problems})
+        send(messages.loaded(problems))
         run_cases(group["cases"], student, send)
 
 
@@ -112,11 +117,11 @@ def load_given(group, student):
     constants), the graded names they read bound to the student's, and put what they define
     into the student's namespace."""
     given = {"__name__": "given"}
-    for name in group.get("given_reads", []):
+    for name in group["given_reads"]:
         if name in student:
             given[name] = student[name]
-    load(group.get("given", []), given, "<given>")
-    for name in group.get("given_exports", []):
+    load(group["given"], given, "<given>")
+    for name in group["given_exports"]:
         if name in given:
             student[name] = given[name]
 
@@ -151,22 +156,20 @@ def run_cases(cases, student, send):
         for call in case["calls"]:
             function = student.get(call["function"])
             if not callable(function):
-                send({"event": "result", "status": "missing"})
+                send(messages.missing())
                 results.append(_FAILED)
                 continue
             try:
                 args = [resolve(a, results) for a in call["args"]]
                 kwargs = {k: resolve(v, results) for k, v in call.get("kwargs", {}).items()}
                 value = function(*args, **kwargs)
-                line = wire.result_line(value)  # before the value counts as a result: encoding it may fail
+                line = messages.result(value)  # before the value counts as a result: encoding it may fail
                 results.append(value)
                 send(line)
             except Skipped:
                 results.append(_FAILED)
-                send({"event": "result", "status": "skipped"})
+                send(messages.skipped())
             except BaseException as exc:
                 results.append(_FAILED)
-                send({"event": "result", "status": "error", "where": student_frame(exc),
-                      **describe(exc)})
-
-        send({"event": "case_done"})
+                send(messages.error(describe(exc), student_frame(exc)))
+        send(messages.case_done())

@@ -2,11 +2,13 @@
 a child per run of batches; the child loads the student's code afresh for each batch
 (and the reference code the batch needs, when the batch starts) and runs its calls.
 
-It runs as a script (``python -I -S inside.py``) beside ``calls.py`` (loading
-and running, shared with the self-check), ``wire.py`` and ``confine.py``, with
-the third-party site-packages on its path and neither the grader nor the
-solutions package importable. It reports nothing but plain data: the values
-the student's functions returned, as JSON lines. The reference's code, and
+It runs as a script (``python -I -S inside.py``) beside the other files the
+grader copies into its code folder (``Zygote.code_dir``): ``calls.py`` (loading
+and running, shared with the self-check), ``messages.py`` (what crosses the
+pipes), ``wire.py``, ``confine.py``, and the ``utils.py`` and ``check.py`` the
+notebooks import; with the third-party site-packages on its path and neither
+the grader nor the solutions package importable. It reports nothing but plain
+data: the values the student's functions returned, as JSON lines. The reference's code, and
 the given code and drivers, arrive compiled (marshalled code objects from the
 grader, which runs the same interpreter): their source text never comes here.
 """
@@ -17,7 +19,7 @@ import signal
 import socket
 import sys
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # wire, calls and confine, beside this file
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # calls, messages, wire, confine, beside this file
 import confine  # noqa: E402
 
 PRELOAD = ("numpy", "scipy.integrate", "scipy.optimize", "scipy.linalg", "jax", "jax.numpy",
@@ -47,18 +49,16 @@ def _preload():
 def _run_child(setup, stream, results_fd):
     """Serve the grader's batches, the results on their own pipe."""
     from calls import serve  # after the fork: the zygote imported it already
-    from wire import dumps
 
     out = os.fdopen(results_fd, "wb", buffering=0)
-    serve(setup["student"], stream, lambda message: out.write(
-        message if isinstance(message, bytes) else dumps(message)))
+    serve(setup["student"], stream, out.write)
     out.close()
 
 
 def _child(payload_fd, results_fd, output_fd, control, config):
     """A keeper process that enters the worker's namespaces, starts the worker, waits for it,
     and says how it ended."""
-    from wire import dumps
+    import messages  # the zygote imported it already (with numpy, once the site folders were on the path)
 
     try:
         control.close()
@@ -69,7 +69,7 @@ def _child(payload_fd, results_fd, output_fd, control, config):
         os.dup2(output_fd, 1)
         os.dup2(output_fd, 2)
         stream = os.fdopen(payload_fd, "rb")
-        setup = json.loads(stream.readline())
+        setup = messages.read_graders("setup", stream.readline())
         confine.prefer_as_oom_victim()  # the keeper and the worker: never the grader
         identity = None
         if config["mode"] != confine.NONE:
@@ -83,16 +83,16 @@ def _child(payload_fd, results_fd, output_fd, control, config):
             _worker(setup, stream, results_fd, config, identity)
         os.close(go_r)
         stream.close()
-        os.write(results_fd, dumps({"event": "started", "pid": pid}))
+        os.write(results_fd, messages.started(pid))
         os.close(go_w)
         _, status = os.waitpid(pid, 0)
         if os.WIFSIGNALED(status):
-            os.write(results_fd, dumps({"event": "ended", "signal": os.WTERMSIG(status)}))
+            os.write(results_fd, messages.ended(signal=os.WTERMSIG(status)))
         elif os.WEXITSTATUS(status) != 0:
-            os.write(results_fd, dumps({"event": "ended", "code": os.WEXITSTATUS(status)}))
+            os.write(results_fd, messages.ended(code=os.WEXITSTATUS(status)))
     except BaseException as exc:  # never run student code unconfined: the run fails instead
         os.write(2, f"the sandbox could not start a confined worker: {exc}\n".encode())
-        os.write(results_fd, dumps({"event": "ended", "code": 70}))
+        os.write(results_fd, messages.ended(code=70))
     os._exit(0)
 
 
@@ -146,7 +146,7 @@ def main():
     sys.path.extend(config["site_dirs"])
     sys.meta_path.insert(0, _BlockGraderImports)
     _preload()
-    import calls  # noqa: F401  (loaded before forking, as are wire and confine)
+    import calls  # noqa: F401  (loaded before forking, as are messages, wire and confine)
     signal.signal(signal.SIGCHLD, signal.SIG_IGN)  # children are reaped by the kernel
     control.sendall(b"ready\n")
     while True:

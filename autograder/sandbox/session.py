@@ -34,7 +34,7 @@ import threading
 import time
 from pathlib import Path
 
-from . import confine, wire
+from . import confine, messages, wire
 from .batches import (COMPILATION_ENVIRONMENT, OUTPUT_KEPT, Connection, CpuTimeExceeded, Ended, MemoryExceeded,
                       WallTimeExceeded, backstop, run_all, serve_batches)
 from ..catalog import CH02, REPO_ROOT
@@ -158,7 +158,7 @@ class _OutputDrain(threading.Thread):
 
 
 class _Writer(threading.Thread):
-    """Writes JSON lines to a child's payload pipe from a thread of its own: a child that
+    """Writes lines (bytes) to a child's payload pipe from a thread of its own: a child that
     stops reading never blocks the grader."""
 
     def __init__(self, fd):
@@ -166,8 +166,8 @@ class _Writer(threading.Thread):
         self.fd, self.queue = fd, queue.Queue()
         self.start()
 
-    def send(self, message):
-        self.queue.put(json.dumps(message).encode() + b"\n")
+    def send(self, line):
+        self.queue.put(line)
 
     def close(self):
         self.queue.put(None)
@@ -331,7 +331,7 @@ class _Watchdog(threading.Thread):
 
 
 class _Lines:
-    """JSON lines from a pipe, each awaited under a CPU time limit that a watchdog enforces.
+    """A worker's messages from a pipe, each awaited under a CPU time limit that a watchdog enforces.
 
     Parameters
     ----------
@@ -346,7 +346,8 @@ class _Lines:
         self.fd, self.buffer, self.watchdog = fd, bytearray(), watchdog
 
     def next(self, cpu_seconds):
-        """The next message, awaited for at most ``cpu_seconds`` of the worker's CPU time.
+        """The next message (:func:`messages.read`), awaited for at most ``cpu_seconds`` of the
+        worker's CPU time.
 
         Raises
         ------
@@ -357,7 +358,7 @@ class _Lines:
         TimeoutError
             No message before the wall-clock backstop (no worker to watch yet).
         EOFError, wire.DecodeError
-            The pipe closed, or the line is not a message.
+            The pipe closed, or the line is not a worker's message.
         """
         self.watchdog.arm(cpu_seconds)
         try:
@@ -365,7 +366,7 @@ class _Lines:
         except (EOFError, TimeoutError):
             # The watchdog's kill closes the pipe (or ends the keeper's wait): say why.
             raise self.watchdog.verdict or sys.exc_info()[1]
-        if message.get("event") == "ended":
+        if message["event"] == "ended":
             raise self.watchdog.verdict or Ended(message)
         return message
 
@@ -385,7 +386,7 @@ class _Lines:
                 self.buffer += data
         line = bytes(self.buffer[:end])
         del self.buffer[:end + 1]
-        return wire.loads(line)
+        return messages.read(line)
 
 
 @functools.lru_cache(maxsize=4096)
@@ -440,7 +441,7 @@ class Zygote:
         self.home = Path(tempfile.mkdtemp(prefix="ch02-zygote-"))
         self.code_dir = self.home / "code"
         self.code_dir.mkdir()
-        for name in ("inside.py", "calls.py", "wire.py", "confine.py"):
+        for name in ("inside.py", "calls.py", "messages.py", "wire.py", "confine.py"):
             shutil.copy2(HERE / name, self.code_dir / name)
         for name in ("utils.py", "check.py"):  # what the notebooks import from ch02/
             shutil.copy2(CH02 / name, self.code_dir / name)
@@ -632,7 +633,7 @@ class Sandbox:
         Returns
         -------
         list of BatchResult
-            One per batch; a batch's ``output`` is what the workers that ran it printed.
+            One per batch.
         """
         return run_all(batches, lambda position, results: self._run_from(position, student, batches, results))
 
@@ -643,10 +644,10 @@ class Sandbox:
         workdir = self.scratch / f"run{self.runs}"
         workdir.mkdir()
         writer = _Writer(payload_w)
-        writer.send({"student": student, "workdir": str(workdir), "jax_cache": str(self.jax_cache),
-                     "seed": self.seed,  # copied into the cache by its first worker
-                     # Address space, a backstop: JAX reserves far more than it touches.
-                     "memory_mb": 4 * self.memory_mb})
+        writer.send(messages.setup(student, str(workdir), str(self.jax_cache),
+                                   self.seed,  # copied into the cache by its first worker
+                                   # Address space, a backstop: JAX reserves far more than it touches.
+                                   memory_mb=4 * self.memory_mb))
         drain = _OutputDrain(output_r)
         drain.start()
         watchdog = _Watchdog(self.memory_mb)
@@ -656,17 +657,16 @@ class Sandbox:
         def batch_message(spec, cases):
             new = [c for c in spec["reference"] if _key(c) not in sent]
             sent.update(_key(c) for c in new)
-            return {"reference": _compile(new, "<reference>"), "from_reference": list(spec["from_reference"]),
-                    **_given_program(spec["given"]), "cases": cases}
+            return messages.batch(cases, _compile(new, "<reference>"), spec["from_reference"],
+                                  **_given_program(spec["given"]))
 
         def started():
             if not worker:
-                worker.append(lines.next(10).get("pid"))
+                worker.append(messages.expect(lines.next(10), "started")["pid"])
                 watchdog.watch(worker[0])
 
-        served = []
         try:
-            return serve_batches(position, batches, results, served, Connection(
+            return serve_batches(position, batches, results, Connection(
                 batch_message, writer.send, lines.next, started, drain.text), self.load_timeout, self.memory_mb)
         finally:
             watchdog.stop()
@@ -676,9 +676,6 @@ class Sandbox:
             os.close(results_r)
             drain.join(timeout=5)
             shutil.rmtree(workdir, ignore_errors=True)
-            output = drain.text()
-            for result in served:
-                result.output += output
 
     def cleanup(self):
         """Remove the scratch folder and the compilation cache (the shared zygote lives on)."""

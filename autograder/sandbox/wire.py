@@ -78,7 +78,7 @@ def encode(value):
     try:
         return _encode(value, 0, _Budget())
     except _OverBudget:
-        return _too_large()
+        return too_large()
 
 
 def _encode(value, depth, budget):
@@ -118,7 +118,8 @@ def _encode(value, depth, budget):
     return {"unsupported": type(value).__name__[:100]}
 
 
-def _too_large():
+def too_large():
+    """The note that stands for a value over ``MAX_NUMBERS`` numbers (:func:`decode` refuses it)."""
     return {"too_large": MAX_NUMBERS}
 
 
@@ -209,16 +210,6 @@ def _decode(data, depth, budget):
         return np.polynomial.Polynomial(*[_decode(data[k], depth + 1, budget)
                                           for k in ("polynomial", "domain", "window")])
     return Unsupported(str(data.get("unsupported", "unknown"))[:100])
-
-
-def result_line(value):
-    """The message of a call that returned ``value``, as a JSON line (bytes).
-
-    A value whose line would exceed ``MAX_MESSAGE`` (long strings, say) is sent
-    as a ``too_large`` note instead, which :func:`decode` refuses.
-    """
-    line = dumps({"event": "result", "status": "ok", "value": encode(value)})
-    return line if len(line) <= MAX_MESSAGE else dumps({"event": "result", "status": "ok", "value": _too_large()})
 
 
 def dumps(message):

@@ -12,6 +12,7 @@ import pytest
 
 from autograder.assign.solved import solve_notebook
 from autograder.catalog import BY_STEM, REPO_ROOT
+from autograder.check.local import LocalRunner
 from autograder.grade.hidden import hidden_tests
 from autograder.grade.references import given_chunks, reference_chunks
 from autograder.grade.runner import grade_notebook
@@ -318,7 +319,50 @@ def test_given_code_runs_with_its_own_imports_whatever_the_student_imported(impo
     assert outputs and all("Passed." in text for text in outputs.values()), outputs
 
 
-def test_a_forged_report_of_loading_costs_nothing_but_its_own_notes(sandbox):
+#: Writes a line on every pipe it may write to (the results pipe among them), in place of a result.
+FORGER = chunk('''
+    import os, stat
+
+    def forge(line):
+        for fd in [int(fd) for fd in os.listdir("/proc/self/fd") if int(fd) > 2]:
+            try:
+                if stat.S_ISFIFO(os.fstat(fd).st_mode):
+                    os.write(fd, line.encode() + b"\\n")
+            except OSError:
+                pass
+        return 0
+
+    def seven():
+        return 7
+    ''', ["forge", "seven"])
+
+#: A message a student's call forges in place of its result: words of that case's message.
+FORGED = {
+    "unknown event": ({"event": "hello"}, "a message of no known kind (event 'hello'"),
+    "unknown status": ({"event": "result", "status": "great"}, "status 'great'"),
+    "missing field": ({"event": "result", "status": "error", "type": "E", "message": "m"}, "'where' is missing"),
+    "wrong type": ({"event": "result", "status": "error", "type": 5, "message": "m", "where": None},
+                   "field 'type' is not a str"),
+    "out of step": ({"event": "case_done"}, "a 'case_done' message where result was due"),
+}
+
+
+@pytest.mark.parametrize("runner", ["sandbox", "self-check"])
+def test_a_forged_message_costs_its_own_case_in_grading_and_in_the_self_check(sandbox, runner):
+    cases = [case("forge", json.dumps(message)) for message, _ in FORGED.values()] + [case("seven")]
+    batch = {"cases": cases, "reference": [], "from_reference": [], "given": []}
+    if runner == "sandbox":
+        [result] = sandbox.run_batches([FORGER], [batch])
+    else:
+        with LocalRunner() as local:
+            [result] = local.run_batches([FORGER], [batch])
+    for (forged, words), [call] in zip(FORGED.values(), result.cases):
+        assert call.status == "crashed" and "the worker sent something that is not a result" in call.message, forged
+        assert words in call.message, (forged, call.message)
+    assert result.cases[-1][0].value == 7
+
+
+def test_a_forged_report_of_loading_costs_that_loading_only(sandbox):
     student = [chunk('''
         import os, stat
         for fd in [int(fd) for fd in os.listdir("/proc/self/fd") if int(fd) > 2]:
@@ -332,7 +376,9 @@ def test_a_forged_report_of_loading_costs_nothing_but_its_own_notes(sandbox):
             return 7
         ''', ["seven"])]
     batch = sandbox.run(student, [case("seven")])
-    assert batch.load_problems == [{"names": [], "type": "[2]", "message": ""}]
+    assert batch.load_problems == []
+    assert batch.cases[0][0].status == "crashed" and "malformed loaded message" in batch.cases[0][0].message
+    assert sandbox.run([chunk("def seven():\n    return 7\n", ["seven"])], [case("seven")]).cases[0][0].value == 7
 
 
 def test_a_worker_that_never_starts_is_reported_as_the_graders_fault(monkeypatch):

@@ -1,8 +1,10 @@
 """The sandbox: student code runs elsewhere, and a fault costs only the case it happens in."""
+import os
+
 import numpy as np
 import pytest
 
-from autograder.sandbox import wire
+from autograder.sandbox import session, wire
 from autograder.sandbox.session import Sandbox
 
 
@@ -59,10 +61,16 @@ def test_the_grader_and_the_solutions_cannot_be_imported(sandbox):
     assert batch.cases[0][0].status == "error" and "No module named 'solutions'" in batch.cases[0][0].message
 
 
-def test_output_floods_are_truncated(sandbox):
-    batch = sandbox.run(STUDENT, [case("shout")])
-    assert batch.cases[0][0].value == 1
-    assert len(batch.output) < 20_000 and "more bytes of output not kept" in batch.output
+def test_output_floods_neither_block_a_call_nor_fill_the_grader(sandbox):
+    assert sandbox.run(STUDENT, [case("shout")]).cases[0][0].value == 1
+    read, write = os.pipe()
+    drain = session._OutputDrain(read)
+    drain.start()
+    for _ in range(100):
+        os.write(write, b"x" * 10_000)
+    os.close(write)
+    drain.join(timeout=5)
+    assert drain.text().startswith("x" * 8192) and drain.text().endswith("(991808 more bytes of output not kept)")
 
 
 def test_objects_come_back_only_as_their_type_name(sandbox):
@@ -96,7 +104,7 @@ def test_references_fill_in_for_other_functions_and_given_code_uses_the_students
 def test_results_can_feed_later_calls_of_the_same_case(sandbox):
     calls = [{"function": "double", "args": [wire.encode(1.5)]},
              {"function": "double", "args": [{"result_of": 0, "item": []}]}]
-    batch = sandbox.run(STUDENT, [{"calls": calls}])
+    batch = sandbox.run(STUDENT, [{"calls": calls, "timeout": 10}])
     assert [r.value for r in batch.cases[0]] == [3.0, 6.0]
 
 

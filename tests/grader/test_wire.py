@@ -4,7 +4,7 @@ import json
 import numpy as np
 import pytest
 
-from autograder.sandbox import wire
+from autograder.sandbox import messages, wire
 
 
 def same(a, b):
@@ -63,7 +63,7 @@ def test_arrays_cross_as_float64_values_and_a_shape_only():
 
 def test_a_value_at_the_number_limit_crosses_and_fits_in_one_message():
     values = np.random.default_rng(0).normal(size=wire.MAX_NUMBERS - 1) * 1e-300  # the longest reprs
-    line = wire.result_line(values)
+    line = messages.result(values)
     assert len(line) <= wire.MAX_MESSAGE
     np.testing.assert_array_equal(wire.decode(wire.loads(line)["value"]), values)
 
@@ -73,7 +73,7 @@ def test_a_value_at_the_number_limit_crosses_and_fits_in_one_message():
                                    ["x" * 10_000] * 1_000, (np.zeros(30_000), np.zeros(30_000))],
                          ids=["huge_array", "huge_nesting", "huge_dict", "long_strings", "two_halves"])
 def test_values_over_the_limit_are_refused_with_a_clear_message(value):
-    line = wire.result_line(value)
+    line = messages.result(value)
     assert len(line) < 1000  # the worker sends a note, not the value
     with pytest.raises(wire.DecodeError, match="too many to check"):
         wire.decode(wire.loads(line)["value"])
