@@ -81,7 +81,7 @@ def results_json(notebooks, fingerprint, seconds, notes=()):
 
     Parameters
     ----------
-    notebooks : list of autograder.grade.runner.NotebookResult
+    notebooks : list of autograder.testing.run.NotebookResult
     fingerprint : str
         Digest of the submission's graded files (used to resume a batch).
     seconds : float

@@ -23,7 +23,8 @@ class Reference:
 
     @property
     def module(self):
-        """The reference module (imported only when a check needs more than the expected values)."""
+        """The reference module, for checks that need more than the expected values (costs,
+        independent solves); the hidden test modules import it too, when they are loaded."""
         return importlib.import_module(self.notebook.reference)
 
     def expected(self, test):

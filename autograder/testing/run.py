@@ -153,7 +153,8 @@ def run_tests(notebook, path, tests, sandbox, reference=None, figures=()):
         The student's copy (it may be missing or broken), or the code cells themselves (what a
         notebook's kernel ran, for the self-check inside a notebook).
     tests : sequence of autograder.testing.spec.Test
-    sandbox : autograder.sandbox.session.Sandbox
+    sandbox : autograder.sandbox.session.Sandbox or autograder.check.local.LocalRunner
+        What runs the student's functions (``run_batches``): confined, or plain child processes.
     reference : object, optional
         Gives the reference code the tests need (``module``,
         ``dependencies(function)``, ``chunks(names)``, ``given(drivers)``)
