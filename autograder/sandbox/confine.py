@@ -376,8 +376,16 @@ def prefer_as_oom_victim():
     _write("/proc/self/oom_score_adj", "1000")
 
 
-def set_limits(memory_mb, confined, file_mb=64, processes=256, cpu_seconds=None):
-    """Resource limits of the student's process and everything it starts.
+#: Megabytes one file the student's processes write may hold, and how many processes (threads
+#: included) they may run at once.
+FILE_MB, PROCESSES = 64, 256
+
+
+def set_limits(memory_mb, confined):
+    """Resource limits of the student's process and everything it starts: its data segment,
+    the files it writes (``FILE_MB``), no core files, and (confined) ``PROCESSES``.
+
+    CPU time is not limited here: the grader's watchdog counts it per call, for the whole tree.
 
     Parameters
     ----------
@@ -387,11 +395,9 @@ def set_limits(memory_mb, confined, file_mb=64, processes=256, cpu_seconds=None)
         Whether the worker has a uid (or user namespace) of its own: only then does
         the per-user process limit count this worker alone.
     """
-    limits = [(resource.RLIMIT_DATA, memory_mb << 20), (resource.RLIMIT_FSIZE, file_mb << 20),
+    limits = [(resource.RLIMIT_DATA, int(memory_mb) << 20), (resource.RLIMIT_FSIZE, FILE_MB << 20),
               (resource.RLIMIT_CORE, 0)]
     if confined:
-        limits.append((resource.RLIMIT_NPROC, processes))
-    if cpu_seconds:
-        limits.append((resource.RLIMIT_CPU, cpu_seconds))
+        limits.append((resource.RLIMIT_NPROC, PROCESSES))
     for which, value in limits:
         resource.setrlimit(which, (value, value))
