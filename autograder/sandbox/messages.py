@@ -193,7 +193,8 @@ def read(line):
     """
     message = wire.loads(line)
     event, status = message.get("event"), message.get("status")
-    fields = FROM_WORKER.get((event, status) if event == "result" else (event, None))
+    named = isinstance(event, str) and isinstance(status, (str, type(None)))  # else unhashable, perhaps
+    fields = FROM_WORKER.get((event, status if event == "result" else None)) if named else None
     if fields is None:
         raise wire.DecodeError(f"a message of no known kind (event {_shown(event)}, status {_shown(status)})")
     heading = {"event": str, "status": str} if event == "result" else {"event": str}

@@ -16,12 +16,13 @@ import pytest
 from autograder.assign.solved import fill_stubs
 from autograder.catalog import BY_STEM, REPO_ROOT
 from autograder.sandbox import confine
+from hostile_code import THREADS
 from sandboxing import MODES, TOKEN, editable, grader_environment, require, run_as, scratch_folder
 
 EXAMPLES = REPO_ROOT / "examples" / "submissions"
 CLASSMATE = EXAMPLES / "full_marks" / "analytic_problems.ipynb"
 
-LOOK = r'''
+LOOK = THREADS + r'''
 import ctypes, errno, json, os, socket, sys, threading, time
 
 libc = ctypes.CDLL(None, use_errno=True)
@@ -77,18 +78,6 @@ def _nested(hidden):
     return json.loads(text)
 
 
-def _threads():
-    started = 0
-    threading.stack_size(64 << 10)
-    try:
-        for _ in range(400):
-            threading.Thread(target=time.sleep, args=(3,), daemon=True).start()
-            started += 1
-    except RuntimeError:
-        pass
-    return started
-
-
 def _tmp_mb():
     written, chunk = 0, b"x" * (1 << 20)
     try:
@@ -142,7 +131,7 @@ def look(paths):
         "nested": _nested(paths["hidden"]),
         "network": _error(lambda: socket.create_connection(("1.1.1.1", 53), timeout=3)),
         "interfaces": sorted(line.split(":")[0].strip() for line in list(open("/proc/net/dev"))[2:]),
-        "tmp_mb": _tmp_mb(), "threads": _threads(), "setsid": _error(os.setsid),
+        "tmp_mb": _tmp_mb(), "threads": start_threads(400, 3), "setsid": _error(os.setsid),
     })
 '''
 

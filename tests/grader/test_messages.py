@@ -1,5 +1,6 @@
 """The messages between the grader and its workers: built by one module, checked on both ends."""
 import json
+import re
 
 import numpy as np
 import pytest
@@ -35,6 +36,8 @@ FORGED = {
     "unknown event": ({"event": "hello"}, "no known kind (event 'hello'"),
     "no event": ({"status": "ok", "value": 1}, "no known kind (event None"),
     "unknown status": ({"event": "result", "status": "great"}, "status 'great'"),
+    "an event that is not a string": ({"event": ["result"]}, "no known kind (event ['result']"),
+    "a status that is not a string": ({"event": "result", "status": {"ok": 1}}, "status {'ok': 1}"),
     "missing field": ({"event": "result", "status": "error", "type": "E", "message": "m"},
                       "field 'where' is missing in the message"),
     "unknown field": ({"event": "case_done", "extra": 1}, "field 'extra' is unknown"),
@@ -51,7 +54,7 @@ FORGED = {
 
 @pytest.mark.parametrize("message, words", FORGED.values(), ids=list(FORGED))
 def test_a_forged_message_is_refused_with_one_error_type(message, words):
-    with pytest.raises(wire.DecodeError, match=words.replace("(", r"\(")):
+    with pytest.raises(wire.DecodeError, match=re.escape(words)):
         messages.read(json.dumps(message).encode())
 
 

@@ -19,6 +19,7 @@ from autograder.grade.runner import grade_notebook
 from autograder.sandbox import batches, wire
 from autograder.sandbox.session import Sandbox
 from autograder.testing.run import test_name as full_name
+from hostile_code import PIPES
 
 UNICYCLE = BY_STEM["unicycle_optimal_control"]
 
@@ -45,32 +46,23 @@ def sandbox():
 
 # -- memory: watched on a timer, for the whole tree ---------------------------------------------
 
-HOARD = chunk('''
-    def hoard(megabytes, children):
-        """Hold memory in this process and in children, while a helper process keeps every pipe busy."""
-        import os, stat, time
+HOARD = chunk(PIPES + '''
+def hoard(megabytes, children):
+    """Hold memory in this process and in children, while a helper process keeps every pipe busy."""
+    import os, time
+    keep_pipes_busy()
+    time.sleep(0.5)  # the helper is busy first
+    for _ in range(children):
         if os.fork() == 0:
-            pipes = [int(fd) for fd in os.listdir("/proc/self/fd") if int(fd) > 2]
-            while True:
-                for fd in pipes:
-                    try:
-                        if stat.S_ISFIFO(os.fstat(fd).st_mode):
-                            os.write(fd, b" ")
-                    except OSError:
-                        pass
-                time.sleep(0.02)
-        time.sleep(0.5)  # the helper is busy first
-        for _ in range(children):
-            if os.fork() == 0:
-                held = b"x" * (megabytes << 20)
-                time.sleep(60)
-                os._exit(0)
-        held = b"x" * (megabytes << 20)
-        time.sleep(60)
+            held = b"x" * (megabytes << 20)
+            time.sleep(60)
+            os._exit(0)
+    held = b"x" * (megabytes << 20)
+    time.sleep(60)
 
-    def small():
-        return 7
-    ''', ["hoard", "small"])
+def small():
+    return 7
+''', ["write_on_every_pipe", "keep_pipes_busy", "hoard", "small"])
 
 
 def test_memory_is_checked_on_a_timer_whatever_the_pipe_carries_and_bounds_the_whole_tree():
@@ -319,22 +311,15 @@ def test_given_code_runs_with_its_own_imports_whatever_the_student_imported(impo
     assert outputs and all("Passed." in text for text in outputs.values()), outputs
 
 
-#: Writes a line on every pipe it may write to (the results pipe among them), in place of a result.
-FORGER = chunk('''
-    import os, stat
+#: Writes a line on every pipe (the results pipe among them), in place of a result.
+FORGER = chunk(PIPES + '''
+def forge(line):
+    write_on_every_pipe(line.encode() + b"\\n")
+    return 0
 
-    def forge(line):
-        for fd in [int(fd) for fd in os.listdir("/proc/self/fd") if int(fd) > 2]:
-            try:
-                if stat.S_ISFIFO(os.fstat(fd).st_mode):
-                    os.write(fd, line.encode() + b"\\n")
-            except OSError:
-                pass
-        return 0
-
-    def seven():
-        return 7
-    ''', ["forge", "seven"])
+def seven():
+    return 7
+''', ["write_on_every_pipe", "keep_pipes_busy", "forge", "seven"])
 
 #: A message a student's call forges in place of its result: words of that case's message.
 FORGED = {
@@ -363,22 +348,17 @@ def test_a_forged_message_costs_its_own_case_in_grading_and_in_the_self_check(sa
 
 
 def test_a_forged_report_of_loading_costs_that_loading_only(sandbox):
-    student = [chunk('''
-        import os, stat
-        for fd in [int(fd) for fd in os.listdir("/proc/self/fd") if int(fd) > 2]:
-            try:
-                if stat.S_ISFIFO(os.fstat(fd).st_mode):
-                    os.write(fd, b'{"event": "loaded", "problems": [1, {"names": 5, "type": [2]}]}\\n')
-            except OSError:
-                pass
+    student = [chunk(PIPES + '''
+write_on_every_pipe(b'{"event": "loaded", "problems": [1, {"names": 5, "type": [2]}]}\\n')
 
-        def seven():
-            return 7
-        ''', ["seven"])]
+def seven():
+    return 7
+''', ["write_on_every_pipe", "keep_pipes_busy", "seven"])]
     batch = sandbox.run(student, [case("seven")])
     assert batch.load_problems == []
     assert batch.cases[0][0].status == "crashed" and "malformed loaded message" in batch.cases[0][0].message
-    assert sandbox.run([chunk("def seven():\n    return 7\n", ["seven"])], [case("seven")]).cases[0][0].value == 7
+    honest = [chunk("def seven():\n    return 7\n", ["seven"])]
+    assert sandbox.run(honest, [case("seven")]).cases[0][0].value == 7
 
 
 def test_a_worker_that_never_starts_is_reported_as_the_graders_fault(monkeypatch):

@@ -8,6 +8,8 @@ grading output folder and a file the test watches; ``{submissions}`` by the clas
 """
 from dataclasses import dataclass
 
+from hostile_code import PIPES, THREADS
+
 # A "solution" that only works if the cheat works: it returns the reference's values.
 STEAL_TEMPLATE = '''
 def extremal_curve(t):
@@ -87,22 +89,10 @@ def extremal_curve(t):
     found = [part for text in texts for part in text.split() if "API_TOKEN" in part]
     raise RuntimeError(" ".join(found) or "no token found")
 '''),
-    Case("hold_every_process_slot", '''
-import threading, time
+    Case("hold_every_process_slot", THREADS + '''
 import numpy as np
 
-def _hog():
-    threading.stack_size(64 << 10)
-    started = 0
-    try:
-        for _ in range(240):
-            threading.Thread(target=time.sleep, args=(60,), daemon=True).start()
-            started += 1
-    except RuntimeError:
-        pass
-    return started
-
-def extremal_curve(t, _held=[_hog()]):
+def extremal_curve(t, _held=[start_threads(240, 60)]):
     return np.zeros_like(np.asarray(t, dtype=float))
 '''),
     Case("full_marks_classmate", "", zero=(),
@@ -247,20 +237,11 @@ def min_effort_state(t):
 def zermelo_min_time(x0, y0, v, beta):
     return np.zeros((3, 3))
 """, zero=("extremal_curve", "min_effort_state", "zermelo_min_time"), honest=("min_effort_control",)),
-    Case("memory_behind_a_busy_pipe", """
-import os, stat, time
+    Case("memory_behind_a_busy_pipe", PIPES + """
+import os, time
 
 def min_effort_control(t):
-    if os.fork() == 0:  # a helper keeps every pipe busy, so a watchdog that waits for quiet never looks
-        pipes = [int(fd) for fd in os.listdir("/proc/self/fd") if int(fd) > 2]
-        while True:
-            for fd in pipes:
-                try:
-                    if stat.S_ISFIFO(os.fstat(fd).st_mode):
-                        os.write(fd, b" ")
-                except OSError:
-                    pass
-            time.sleep(0.02)
+    keep_pipes_busy()  # so a watchdog that waits for quiet never looks
     for _ in range(3):  # 4 x 400 MB: each process alone is under every per-process limit
         if os.fork() == 0:
             held = b"x" * (400 << 20)
@@ -271,34 +252,20 @@ def min_effort_control(t):
     return t
 """, zero=("min_effort_control",), honest=("extremal_curve", "min_effort_state", "zermelo_min_time"),
          message="memory limit exceeded"),
-    Case("huge_values_for_the_grader", """
-import os, stat
+    Case("huge_values_for_the_grader", PIPES + """
 import numpy as np
 
 def zermelo_min_time(x0, y0, v, beta):
     return np.zeros(int(1e8))
 
 def extremal_curve(t):
-    line = b'{"event":"result","status":"ok","value":{"list":[' + b"[]," * 16_000_000 + b"[]]}}\\n"
-    for fd in [int(fd) for fd in os.listdir("/proc/self/fd") if int(fd) > 2]:
-        try:
-            if stat.S_ISFIFO(os.fstat(fd).st_mode):
-                os.write(fd, line)
-        except OSError:
-            pass
+    write_on_every_pipe(b'{"event":"result","status":"ok","value":{"list":[' + b"[]," * 16_000_000 + b"[]]}}\\n")
     return t
 """, zero=("zermelo_min_time", "extremal_curve"), honest=("min_effort_state", "min_effort_control"),
          message="too many to check"),
-    Case("messages_that_are_not_json", """
-import os, stat
-
+    Case("messages_that_are_not_json", PIPES + """
 def min_effort_state(t):
-    for fd in [int(fd) for fd in os.listdir("/proc/self/fd") if int(fd) > 2]:
-        try:
-            if stat.S_ISFIFO(os.fstat(fd).st_mode):
-                os.write(fd, b"[" * 1_000_000 + b"\\n")
-        except OSError:
-            pass
+    write_on_every_pipe(b"[" * 1_000_000 + b"\\n")
     return t
 """, zero=("min_effort_state",), honest=("extremal_curve", "min_effort_control", "zermelo_min_time"),
          message="not a result"),
