@@ -100,6 +100,8 @@ def _encode(value, depth, budget):
     if isinstance(value, np.polynomial.Polynomial):
         return {key: _encode(np.asarray(part, dtype=float), depth + 1, budget)
                 for key, part in (("polynomial", value.coef), ("domain", value.domain), ("window", value.window))}
+    if isinstance(value, Unsupported):  # a decoded value encodes back as it came
+        return {"unsupported": value.what}
     if isinstance(value, (list, tuple)):
         budget.check(len(value))  # before the items: a long sequence is refused at once
         return {"tuple" if isinstance(value, tuple) else "list": [_encode(v, depth + 1, budget) for v in value]}

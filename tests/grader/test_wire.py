@@ -39,6 +39,7 @@ def test_objects_do_not_cross_only_their_type_name():
             raise AssertionError("never pickled")
     back = wire.decode(wire.encode(Sneaky()))
     assert isinstance(back, wire.Unsupported) and back.what == "Sneaky"
+    assert wire.encode((back, 1.0)) == wire.encode((Sneaky(), 1.0))  # a recorded result encodes back as it came
 
 
 def test_jax_arrays_become_arrays():
