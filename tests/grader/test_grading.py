@@ -1,23 +1,20 @@
 """The grader grades: full marks for the reference, zero for the starters, mistakes cost only
-their own function, and other correct implementations get full marks too."""
-import ast
-from pathlib import Path
+their own function, and other correct implementations get full marks too.
 
+Each submission of ``recorded.VARIANTS`` is graded here in the sandbox; ``test_replay.py`` grades
+the same ones from a recording, in seconds.
+"""
 import nbformat
 import pytest
 
-from autograder.assign.solved import fill_stubs, reference_source, solve_notebook
-from autograder.assign.variants import mutated_notebook
-from autograder.catalog import BY_STEM, NOTEBOOKS
+from autograder.assign.mutants import MUTANTS
+from autograder.assign.solved import solve_notebook
+from autograder.catalog import NOTEBOOKS
 from autograder.grade.hidden import hidden_tests
-from autograder.grade.runner import grade_notebook
-from autograder.notebooks.source import node_source
-from autograder.testing.run import test_name as full_name
+from autograder.grade.runner import Reference, grade_notebook
 from autograder.sandbox.batches import BatchResult, CallResult
 from autograder.sandbox.session import Sandbox
-from autograder.assign.mutants import MUTANTS, rounds
-
-ALTERNATIVES = Path(__file__).parent / "alternatives"
+from recorded import ALTERNATIVE_FILES, VARIANTS, alternative, grade_variant, verdict
 
 
 @pytest.fixture(scope="module")
@@ -26,94 +23,19 @@ def sandbox():
         yield sb
 
 
-def grade(notebook, nb, sandbox, tmp_path):
-    path = tmp_path / notebook.filename
-    nbformat.write(nb, path)
-    return grade_notebook(notebook, path, sandbox)
-
-
-def by_function(result):
-    totals = {}
-    for test in result.tests:
-        score, most = totals.get(test.function, (0.0, 0.0))
-        totals[test.function] = (score + test.score, most + test.max_score)
-    return totals
-
-
-@pytest.mark.parametrize("notebook", NOTEBOOKS, ids=[nb.stem for nb in NOTEBOOKS])
-def test_reference_gets_full_marks(notebook, sandbox, tmp_path):
-    result = grade(notebook, solve_notebook(notebook), sandbox, tmp_path)
-    failed = [t.name + ": " + t.output for t in result.tests if not t.passed]
-    assert not failed and result.score == result.max_score > 0
-
-
-@pytest.mark.parametrize("notebook", NOTEBOOKS, ids=[nb.stem for nb in NOTEBOOKS])
-def test_untouched_starter_scores_zero(notebook, sandbox, tmp_path):
-    result = grade(notebook, nbformat.read(notebook.source, as_version=4), sandbox, tmp_path)
-    assert result.score == 0 and all("Failed" in t.output for t in result.tests)
-
-
-MUTANT_ROUNDS = [(stem, i, group) for stem, mutants in MUTANTS.items()
-                 for i, group in enumerate(rounds(mutants))]
+@pytest.mark.sandbox
+@pytest.mark.parametrize("variant", VARIANTS, ids=[v.id for v in VARIANTS])
+def test_each_submission_scores_as_it_must(variant, sandbox):
+    """Reference full marks, starter zero, a mutant loses points on its own functions only, an
+    alternative full marks but for the tests it names (with the message it names)."""
+    why = verdict(variant, grade_variant(variant, sandbox, Reference(variant.notebook)))
+    assert why is None, why
 
 
 def test_there_are_enough_mutants_over_every_graded_function():
     mutated = {(stem, m.function) for stem, ms in MUTANTS.items() for m in ms}
     assert sum(len(ms) for ms in MUTANTS.values()) >= 25
     assert mutated == {(nb.stem, f) for nb in NOTEBOOKS for f in nb.graded}
-
-
-@pytest.mark.parametrize("stem,index,group", MUTANT_ROUNDS,
-                         ids=[f"{stem}-round{i}" for stem, i, _ in MUTANT_ROUNDS])
-def test_each_mistake_costs_its_own_function_only(stem, index, group, sandbox, tmp_path):
-    notebook = BY_STEM[stem]
-    result = grade(notebook, mutated_notebook(notebook, group), sandbox, tmp_path)
-    mutated = {m.function: m.what for m in group}
-    totals = by_function(result)
-    for function, what in mutated.items():
-        score, most = totals[function]
-        assert score < most, f"{function} ({what}) lost no points"
-    leaked = [t.name for t in result.tests if t.function not in mutated and not t.passed
-              and _is_isolated(notebook, t)]
-    assert not leaked, f"mistakes in {sorted(mutated)} cost points in {leaked}"
-
-
-def _is_isolated(notebook, test_result):
-    return next(t for t in hidden_tests(notebook.stem)
-                if full_name(notebook, t) == test_result.name).isolated
-
-
-def alternative(path):
-    """What an alternative file grades: its notebook, the source of every graded function, the
-    graded functions it defines, and the tests it is expected to fail with words of their message
-    (``EXPECT_FAILED``).
-
-    ``<stem>.py`` defines every graded function of notebook ``<stem>``; ``<stem>__<case>.py`` those
-    that differ from the reference (the reference's stand for the others). The top-level statements
-    written since the previous graded function (helpers, constants built by them) go before each,
-    as a student would put them in the stub's cell; the module docstring and the imports (the
-    notebook's own) are left out.
-    """
-    notebook = BY_STEM[path.stem.split("__")[0]]
-    source = path.read_text()
-    sources = {name: reference_source(notebook, name) for name in notebook.graded}
-    defined, pending, expect = set(), [], {}
-    for node in ast.parse(source).body:
-        if isinstance(node, (ast.Import, ast.ImportFrom)) or (
-                isinstance(node, ast.Expr) and isinstance(node.value, ast.Constant)):
-            continue
-        if isinstance(node, ast.Assign) and [getattr(t, "id", None) for t in node.targets] == ["EXPECT_FAILED"]:
-            expect = ast.literal_eval(node.value)
-            continue
-        pending.append(node_source(source, node))
-        if isinstance(node, ast.FunctionDef) and node.name in notebook.graded:
-            sources[node.name] = "\n".join(pending)
-            defined.add(node.name)
-            pending = []
-    return notebook, sources, defined, expect
-
-
-ALTERNATIVE_FILES = sorted(ALTERNATIVES.glob("*.py"))
 
 
 def test_every_notebook_has_an_alternative_implementation():
@@ -124,19 +46,7 @@ def test_every_notebook_has_an_alternative_implementation():
         assert defined and ("__" in path.stem or defined == set(notebook.graded)), path.name
 
 
-@pytest.mark.parametrize("path", ALTERNATIVE_FILES, ids=[p.stem for p in ALTERNATIVE_FILES])
-def test_a_different_correct_implementation_gets_full_marks(path, sandbox, tmp_path):
-    """Or, where the notebook states a requirement it breaks, loses exactly the tests it names, with
-    the message it names."""
-    notebook, sources, _, expect = alternative(path)
-    result = grade(notebook, fill_stubs(notebook, sources), sandbox, tmp_path)
-    failed = {t.name.split("::", 1)[1]: t.output for t in result.tests if not t.passed}
-    assert set(failed) == set(expect), failed
-    for key, words in expect.items():
-        assert words in failed[key]
-
-
-class RecordingSandbox:
+class CallOrderSandbox:
     """Stands in for the sandbox: records what each batch calls and which references it loads."""
 
     def __init__(self):
@@ -154,9 +64,10 @@ class RecordingSandbox:
 @pytest.mark.parametrize("notebook", NOTEBOOKS, ids=[nb.stem for nb in NOTEBOOKS])
 def test_no_reference_is_loaded_before_the_tests_of_its_function(notebook, tmp_path):
     """The submission's compilation cache then never holds a reference program a test could use."""
-    nb = solve_notebook(notebook)
-    recorder = RecordingSandbox()
-    grade(notebook, nb, recorder, tmp_path)
+    recorder = CallOrderSandbox()
+    path = tmp_path / notebook.filename
+    nbformat.write(solve_notebook(notebook), path)
+    grade_notebook(notebook, path, recorder)
     loaded = set()
     for called, references in recorder.batches:
         assert not called & loaded, f"{sorted(called & loaded)} tested after their reference was loaded"
