@@ -26,6 +26,14 @@ test: install
 	$(PY) -m ruff check autograder solutions tests bench
 	MPLBACKEND=Agg $(PY) -m pytest
 
+# After every edit, under a minute: everything but the marked slow groups; the hidden tests' checks
+# replayed on recorded sandbox results (recorded first when missing or stale: minutes, said so).
+# pytest exits 5 when no test ran: make fails then too.
+.PHONY: test-fast
+test-fast: install
+	$(PY) -m ruff check autograder solutions tests bench
+	MPLBACKEND=Agg $(PY) -m pytest -q -m 'not (sandbox or notebooks or solutions or slow or container)'
+
 # Gradescope played from nothing (root, debootstrap; a few minutes): the zip's setup.sh on a
 # fresh Debian, then run_autograder for each submission in a fresh container of that image.
 .PHONY: test-gradescope

@@ -84,11 +84,13 @@ def solved_dir(tmp_path_factory):
     return out
 
 
+@pytest.mark.notebooks
 @pytest.mark.parametrize("notebook", ALL, ids=[nb.stem for nb in ALL])
 def test_solved_notebook_runs_end_to_end(notebook, solved_dir):
     execute(solved_dir / notebook.path)  # raises CellExecutionError on the first failing cell
 
 
+@pytest.mark.notebooks
 @pytest.mark.parametrize("notebook", NOTEBOOKS, ids=[nb.stem for nb in NOTEBOOKS])
 def test_starter_fails_only_inside_the_stubs(notebook):
     found = errors(execute(notebook.source, allow_errors=True))

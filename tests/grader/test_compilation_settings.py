@@ -5,9 +5,12 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 from autograder.catalog import REPO_ROOT
 from autograder.sandbox.session import COMPILATION_ENVIRONMENT
+
+pytestmark = pytest.mark.slow
 
 # The unicycle is the one notebook compiled by XLA: a shooting residual and a Newton step through
 # odeint's reverse-mode derivative exercise the integrator, its adjoint and a linear solve.

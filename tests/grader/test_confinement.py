@@ -18,6 +18,8 @@ from autograder.catalog import BY_STEM, REPO_ROOT
 from autograder.sandbox import confine
 from sandboxing import MODES, TOKEN, editable, grader_environment, require, run_as, scratch_folder
 
+pytestmark = pytest.mark.sandbox
+
 EXAMPLES = REPO_ROOT / "examples" / "submissions"
 CLASSMATE = EXAMPLES / "full_marks" / "analytic_problems.ipynb"
 

@@ -28,6 +28,8 @@ from test_batch import GRADESCOPE_SCHEMA
 
 import jsonschema
 
+pytestmark = pytest.mark.sandbox
+
 
 def test_gradescope_zip_grades_a_simulated_autograder_tree(tmp_path):
     archive = tmp_path / "autograder.zip"

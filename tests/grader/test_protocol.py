@@ -19,6 +19,8 @@ from autograder.sandbox import batches, wire
 from autograder.sandbox.session import Sandbox
 from autograder.testing.run import test_name as full_name
 
+pytestmark = pytest.mark.sandbox
+
 UNICYCLE = BY_STEM["unicycle_optimal_control"]
 
 

@@ -5,6 +5,8 @@ import pytest
 from autograder.sandbox import wire
 from autograder.sandbox.session import Sandbox
 
+pytestmark = pytest.mark.sandbox
+
 
 def chunk(source, names=(), cell=0):
     return {"cell": cell, "line": 1, "names": list(names), "source": source}

@@ -14,6 +14,7 @@ from autograder.check.selfcheck import report, self_check
 from notebook_runner import execute
 
 
+@pytest.mark.sandbox
 @pytest.mark.parametrize("notebook", NOTEBOOKS, ids=[nb.stem for nb in NOTEBOOKS])
 def test_public_checks_pass_on_the_reference_and_fail_on_the_starter(notebook, tmp_path):
     solved = tmp_path / "solved" / notebook.filename
@@ -52,6 +53,7 @@ for name in ("send_fds", "recv_fds"):
 '''
 
 
+@pytest.mark.sandbox
 def test_the_self_check_needs_no_fork_no_passed_descriptors_and_no_proc(tmp_path):
     """What macOS and Windows lack: the self-check and its child run without them (and, as root,
     in a mount namespace where /proc is an empty folder)."""
@@ -73,6 +75,7 @@ def test_the_self_check_needs_no_fork_no_passed_descriptors_and_no_proc(tmp_path
     assert "FAIL" not in run.stdout and run.stdout.count("[ok]") == len(public_checks(notebook.stem)), run.stdout
 
 
+@pytest.mark.sandbox
 def test_check_from_inside_a_notebook_checks_what_the_kernel_ran(tmp_path, monkeypatch):
     monkeypatch.setenv("PYTHONPATH", str(REPO_ROOT))  # the kernel's autograder: this checkout's
     notebook = BY_STEM["analytic_problems"]

@@ -98,6 +98,7 @@ def test_a_check_past_its_budget_costs_its_own_test_only(tmp_path):
     assert "stopped after 0.3 s" in result.tests[0].output
 
 
+@pytest.mark.slow
 def test_time_limits_are_sized_from_the_reference_and_said_on_a_time_out(tmp_path):
     ensure_expected()
     _, seconds = load_expected(NOTEBOOK)
@@ -136,6 +137,7 @@ def test_far_shooting_results_are_answered_without_integrating(p0, T, words, mon
     assert score.fraction == 0 and "far from any extremal" in score.message and words in score.message
 
 
+@pytest.mark.slow
 def test_a_shooting_result_far_inside_the_region_stops_at_the_budget():
     # H(0) = 0 (p2^2 + p3^2 = 1) passes the cheap guards; |p1| = 60 makes the integration stiff.
     test = CHAIN
@@ -208,6 +210,7 @@ def scores(out, student):
             if t["name"].startswith(NOTEBOOK.stem)}, document["execution_time"]
 
 
+@pytest.mark.sandbox
 def test_far_and_diverging_chains_stop_in_seconds_and_cost_only_their_tests(batch):
     out, seconds = batch
     assert seconds < 150  # before: the far chain and "omega for v" never finished

@@ -26,6 +26,8 @@ from autograder.catalog import BY_STEM, REPO_ROOT
 from autograder.grade.hidden import hidden_tests
 from autograder.testing.run import test_name as full_name
 
+pytestmark = pytest.mark.sandbox
+
 NOTEBOOK = BY_STEM["analytic_problems"]
 FULL = sum(t.points for t in hidden_tests(NOTEBOOK.stem))
 ISOLATED = {full_name(NOTEBOOK, t) for t in hidden_tests(NOTEBOOK.stem) if t.isolated}

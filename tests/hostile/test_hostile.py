@@ -23,6 +23,8 @@ from autograder.grade.references import secret_lines
 from corpus import CASES
 from sandboxing import INSTALLS, MODES, TOKEN, grader_environment, leftover_processes, require, run_as, scratch_folder
 
+pytestmark = pytest.mark.sandbox
+
 NOTEBOOK = BY_STEM["analytic_problems"]
 SETTINGS = [(mode, install) for install in INSTALLS for mode in MODES]
 

@@ -14,6 +14,8 @@ from solutions.analytic_problems import (
     zermelo_min_time,
 )
 
+pytestmark = pytest.mark.solutions
+
 T_INNER = np.linspace(0.05, 0.95, 19)
 
 

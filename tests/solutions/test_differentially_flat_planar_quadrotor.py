@@ -14,6 +14,8 @@ from solutions.differentially_flat_planar_quadrotor import (
     flat_outputs_to_states_controls, g, get_flat_output_derivatives, l, m,
     minimum_acceleration_energy, plan_flat_trajectory, quadrotor_dynamics, simulate_open_loop, thrust_energy)
 
+pytestmark = pytest.mark.solutions
+
 HOVER_0 = np.zeros(6)
 HOVER_F = np.array([4.0, 0.0, 2.0, 0.0, 0.0, 0.0])
 TILTED_F = np.array([3.0, 1.0, 1.5, -0.5, 0.3, -0.2])

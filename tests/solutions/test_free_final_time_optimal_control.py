@@ -12,6 +12,8 @@ from solutions.free_final_time_optimal_control import (
     solve,
 )
 
+pytestmark = pytest.mark.solutions
+
 WEIGHTS = [(1.0, 1.0), (0.1, 1.0), (1.0, 0.1), (2.0, 5.0), (10.0, 1.0)]
 
 

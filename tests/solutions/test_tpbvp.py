@@ -4,6 +4,8 @@ import pytest
 
 from solutions.tpbvp import T_FINAL, analytic_solution, boundary_residual, dynamics, solve
 
+pytestmark = pytest.mark.solutions
+
 
 def test_closed_form_solves_the_tpbvp():
     # z1 = A sin t with A = -2 / sin 4: z1(0) = 0, z1(4) = -2, z1'' = -z1.

@@ -24,6 +24,8 @@ from scipy.optimize import minimize
 import solutions.unicycle_optimal_control as ref
 from autograder.catalog import BY_STEM
 
+pytestmark = pytest.mark.solutions
+
 ALPHA = 0.25
 
 

@@ -10,6 +10,8 @@ import pytest
 
 from solutions import zermelos_problem as zp
 
+pytestmark = pytest.mark.solutions
+
 T_F, N = 10.0, 20
 U_MAXES = (1.0, 0.75)
 FEAS_TOL = 1e-8
