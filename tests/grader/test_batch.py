@@ -10,11 +10,14 @@ import time
 import jsonschema
 import pytest
 
-from autograder.assign.examples import build_examples
+from autograder.assign.examples import MISTAKES, PARTIAL, build_examples
+from autograder.assign.mutants import MUTANTS
 from autograder.catalog import NOTEBOOKS, REPO_ROOT
 from autograder.grade.batch import grade_all
+from autograder.grade.hidden import hidden_tests
 from autograder.testing.spec import WHOLE_CHAIN
 from conftest import EXAMPLES
+from recorded import mistakes_verdict
 
 
 # Gradescope's results.json, as its autograder specification describes it.
@@ -40,9 +43,8 @@ GRADESCOPE_SCHEMA = {
     },
 }
 
-#: Scores of the student with realistic mistakes (one or two per notebook, see examples.MISTAKES).
-REALISTIC_MISTAKES = {"unicycle_optimal_control": 19.0, "analytic_problems": 12.0, "zermelos_problem": 13.0,
-                      "free_final_time_optimal_control": 6.0, "differentially_flat_planar_quadrotor": 10.33}
+#: Each notebook's points: what its hidden tests are worth.
+POINTS = {nb.stem: sum(t.points for t in hidden_tests(nb.stem)) for nb in NOTEBOOKS}
 
 
 @pytest.fixture
@@ -65,6 +67,7 @@ def test_examples_are_current(tmp_path):
             json.loads((EXAMPLES / relative).read_text()), f"{relative} is stale: run make examples"
 
 
+@pytest.mark.sandbox
 def test_grades_csv_follows_the_contract(graded):
     out, documents = graded
     rows = read_csv(out / "grades.csv")
@@ -76,6 +79,7 @@ def test_grades_csv_follows_the_contract(graded):
         assert float(row["total"]) == pytest.approx(parts, abs=0.011)
 
 
+@pytest.mark.sandbox
 def test_results_json_is_gradescopes_format(graded):
     out, documents = graded
     for student in documents:
@@ -88,26 +92,34 @@ def test_results_json_is_gradescopes_format(graded):
         assert document["score"] == pytest.approx(sum(t["score"] for t in document["tests"]))
 
 
-def test_exact_scores_of_the_example_class(graded):
-    out, _ = graded
+@pytest.mark.sandbox
+def test_scores_of_the_example_class_follow_from_the_catalog(graded):
+    out, documents = graded
     rows = {r["student"]: r for r in read_csv(out / "grades.csv")}
     full = rows["full_marks"]
-    assert float(full["total"]) == float(full["max_total"]) == 100.0
+    assert sum(POINTS.values()) == float(full["total"]) == float(full["max_total"]) == 100.0
+    assert {stem: float(full[stem]) for stem in POINTS} == POINTS
     assert float(rows["untouched_starters"]["total"]) == 0.0
     partial = rows["partial_submission"]
-    for nb in NOTEBOOKS:
-        handed_in = nb.stem in ("analytic_problems", "differentially_flat_planar_quadrotor")
-        assert float(partial[nb.stem]) == (float(full[nb.stem]) if handed_in else 0.0)
-    assert {stem: float(rows["realistic_mistakes"][stem]) for stem in (nb.stem for nb in NOTEBOOKS)} == \
-        REALISTIC_MISTAKES
+    assert {stem: float(partial[stem]) for stem in POINTS} == {s: p if s in PARTIAL else 0.0 for s, p in POINTS.items()}
+    # The student with mistakes loses points on each mistaken function, and nowhere else.
+    mistakes = {stem: [m for m in MUTANTS[stem] if (stem, m.what) in MISTAKES] for stem in POINTS}
+    for stem, mutants in mistakes.items():
+        scores = [(t["name"].split("::", 1)[1], t["score"], t["max_score"])
+                  for t in documents["realistic_mistakes"]["tests"] if t["name"].split("::")[0] == stem]
+        assert mutants or float(rows["realistic_mistakes"][stem]) == POINTS[stem]
+        why = mistakes_verdict(stem, mutants, scores)
+        assert why is None, why
 
 
+@pytest.mark.sandbox
 def test_two_runs_give_identical_grades(graded, tmp_path):
     out, _ = graded
     grade_all(EXAMPLES, tmp_path, jobs=1)
     assert (tmp_path / "grades.csv").read_bytes() == (out / "grades.csv").read_bytes()
 
 
+@pytest.mark.sandbox
 def test_a_killed_batch_resumes_and_ends_with_the_same_grades(graded, tmp_path):
     out, _ = graded
     command = [sys.executable, "-m", "autograder", "grade", str(EXAMPLES), "--out", str(tmp_path), "--jobs", "1"]
@@ -120,13 +132,15 @@ def test_a_killed_batch_resumes_and_ends_with_the_same_grades(graded, tmp_path):
     process.wait()
     finished = {p.parent.name for p in tmp_path.glob("*/results.json")}
     assert finished and not (tmp_path / "grades.csv").exists()
-    assert not list(tmp_path.rglob("*.tmp")) or all(p.name.startswith(".") for p in tmp_path.rglob("*.tmp"))
+    for path in tmp_path.glob("*/results.json"):  # whole or absent, even killed mid-write
+        assert isinstance(json.loads(path.read_text())["tests"], list)
     again = subprocess.run(command, cwd=REPO_ROOT, capture_output=True, text=True, timeout=900)
     assert again.returncode == 0
     assert again.stderr.count("(unchanged, kept)") == len(finished)
     assert (tmp_path / "grades.csv").read_bytes() == (out / "grades.csv").read_bytes()
 
 
+@pytest.mark.sandbox
 def test_bad_arguments_fail_and_broken_submissions_do_not(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "autograder", "grade", str(tmp_path / "nowhere")],
                          cwd=REPO_ROOT, capture_output=True, text=True)

@@ -20,7 +20,7 @@ from autograder.grade.version import grader_version
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "hostile"))
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "grader"))
 from corpus import CASES  # noqa: E402
-from test_batch import GRADESCOPE_SCHEMA, REALISTIC_MISTAKES  # noqa: E402
+from test_batch import GRADESCOPE_SCHEMA  # noqa: E402
 from test_hostile import function_scores  # noqa: E402
 
 REASON = container.unavailable()
@@ -35,9 +35,9 @@ PLACES = {"{repo}": "/autograder/source", "{out}": "/autograder/results",
 #: The only files a run may leave behind: its results. Anything else is student code writing
 #: where it must not, or the grader making again what setup.sh should have made once.
 ALLOWED = {"autograder/results/results.json"}
-#: Expected totals of the example class (the normal run grades them too, test by test).
-EXPECTED_TOTAL = {"full_marks": 100.0, "untouched_starters": 0.0,
-                  "realistic_mistakes": sum(REALISTIC_MISTAKES.values())}
+#: The example students graded in containers: each must score as in the normal run, test by test
+#: (whose scores test_batch checks).
+STUDENTS = ("full_marks", "realistic_mistakes", "untouched_starters")
 
 
 #: What the tests measured, by name: printed when the module's tests are done.
@@ -93,7 +93,7 @@ def test_the_image_is_complete_and_its_site_directory_holds_third_party_packages
 def examples_in_containers(image, tmp_path_factory):
     """Each example student graded in a fresh container of the image, uploaded as a folder."""
     graded = {}
-    for student in sorted(EXPECTED_TOTAL):
+    for student in STUDENTS:
         graded[student] = graded_in_container(image, files_of(EXAMPLES / student, under="hw2/"),
                                               tmp_path_factory.mktemp(student))
         MEASURED[f"run_autograder, {student}, fresh container"] = (
@@ -102,11 +102,11 @@ def examples_in_containers(image, tmp_path_factory):
     return graded
 
 
-@pytest.mark.parametrize("student", sorted(EXPECTED_TOTAL))
+@pytest.mark.parametrize("student", STUDENTS)
 def test_example_class_scores_as_in_the_normal_run(examples_in_containers, graded_examples, student):
     document = examples_in_containers[student].document
-    assert document["score"] == pytest.approx(EXPECTED_TOTAL[student], abs=0.01)
     _, normal = graded_examples
+    assert document["score"] == pytest.approx(normal[student]["score"], abs=0.01)
     assert ({t["name"]: t["score"] for t in document["tests"]}
             == {t["name"]: t["score"] for t in normal[student]["tests"]})
     assert document["output"] == normal[student]["output"]  # the notes: every definition loaded as usual
