@@ -1,12 +1,18 @@
 """The compiled programs that seed every submission's JAX cache hold nothing of the reference's code."""
 import importlib
 import os
+import shutil
 import subprocess
 import sys
 
+import pytest
+
 from autograder.catalog import NOTEBOOKS, REPO_ROOT
+from autograder.grade import expected
 from autograder.grade.expected import cache_path, ensure_expected, seed_path
 from autograder.sandbox.session import COMPILATION_ENVIRONMENT, Sandbox
+
+pytestmark = pytest.mark.slow
 
 PROBE = """
 import jax, jax.numpy as jnp
@@ -39,6 +45,7 @@ def test_only_programs_of_jax_alone_are_kept(tmp_path):
                                                                  "call", "odeint"))], programs
 
 
+@pytest.mark.sandbox
 def test_a_program_compiled_for_the_seed_is_loaded_not_compiled_again_in_a_worker(tmp_path):
     """The cache's key must not depend on where the cache is (JAX puts that folder in the compile
     options unless told not to)."""
@@ -62,12 +69,21 @@ def test_the_seed_of_this_grader_version_holds_jax_operations_only():
     assert not [p for p in programs if p[4:].strip("_") in reference_names or "odeint" in p or "while" in p]
 
 
-def test_losing_the_values_of_a_notebook_without_jax_leaves_the_seed_whole():
-    """Only the unicycle's process compiles with JAX: the seed must not shrink to what the others add."""
+def test_losing_the_values_of_a_notebook_without_jax_leaves_the_seed_whole(tmp_path, monkeypatch):
+    """Only the unicycle's process compiles with JAX: the seed must not shrink to what the others add.
+    (On a copy of this version's values and seed: the checkout's own stay as they are.)"""
     ensure_expected()
     whole = _programs(seed_path())
+    values, seed = [cache_path(nb) for nb in NOTEBOOKS], seed_path()
+    monkeypatch.setattr(expected, "CACHE", tmp_path / "expected")
+    monkeypatch.setattr(expected, "SEED", tmp_path / "jax-seed")
+    expected.CACHE.mkdir()
+    for path in values:
+        shutil.copy2(path, expected.CACHE / path.name)
+    shutil.copytree(seed, seed_path())
     zermelo = next(nb for nb in NOTEBOOKS if nb.stem == "zermelos_problem")
     cache_path(zermelo).unlink()
     ensure_expected()
     assert cache_path(zermelo).exists()
     assert _programs(seed_path()) == whole
+    assert all(path.exists() for path in values)
