@@ -58,6 +58,13 @@ def require(mode):
         pytest.skip(f"no unprivileged user namespaces here: {confinement()[1]}")
 
 
+def require_confinement():
+    """Skip (saying why) when workers cannot be confined here at all: ``grade`` then refuses to run."""
+    mode, reason = confinement()
+    if mode == confine.NONE:
+        pytest.skip(f"the grade command refuses to run unconfined, and this machine cannot confine: {reason}")
+
+
 def run_as(mode, argv, **kwargs):
     """``subprocess.run(argv, **kwargs)`` as root, or as an unprivileged user."""
     drop = mode == confine.USER_NAMESPACE and os.geteuid() == 0

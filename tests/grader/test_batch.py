@@ -18,6 +18,7 @@ from autograder.grade.hidden import hidden_tests
 from autograder.testing.spec import WHOLE_CHAIN
 from conftest import EXAMPLES
 from recorded import mistakes_verdict
+from sandboxing import require_confinement
 
 
 # Gradescope's results.json, as its autograder specification describes it.
@@ -121,6 +122,7 @@ def test_two_runs_give_identical_grades(graded, tmp_path):
 
 @pytest.mark.sandbox
 def test_a_killed_batch_resumes_and_ends_with_the_same_grades(graded, tmp_path):
+    require_confinement()
     out, _ = graded
     command = [sys.executable, "-m", "autograder", "grade", str(EXAMPLES), "--out", str(tmp_path), "--jobs", "1"]
     process = subprocess.Popen(command, cwd=REPO_ROOT, start_new_session=True,
@@ -145,6 +147,7 @@ def test_bad_arguments_fail_and_broken_submissions_do_not(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "autograder", "grade", str(tmp_path / "nowhere")],
                          cwd=REPO_ROOT, capture_output=True, text=True)
     assert bad.returncode != 0 and "not a folder" in bad.stderr
+    require_confinement()
     student = tmp_path / "class" / "broken"
     student.mkdir(parents=True)
     for nb, content in zip(NOTEBOOKS, [b"", b"{not json", b"\xff\xfe", b'{"a": 1}', b"[]"]):

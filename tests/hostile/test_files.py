@@ -25,6 +25,7 @@ from autograder.assign.solved import fill_stubs, reference_source
 from autograder.catalog import BY_STEM, REPO_ROOT
 from autograder.grade.hidden import hidden_tests
 from autograder.testing.run import test_name as full_name
+from sandboxing import require_confinement
 
 pytestmark = pytest.mark.sandbox
 
@@ -91,6 +92,7 @@ def _rss_mb(pid):
 
 @pytest.fixture(scope="module")
 def graded(tmp_path_factory):
+    require_confinement()
     root = tmp_path_factory.mktemp("files")
     submissions, out = root / "submissions", root / "out"
     for student, (make, _) in ATTACKS.items():
