@@ -1,10 +1,11 @@
-"""Fixtures shared across the suite."""
+"""Fixtures shared across the suite, and a run that tested nothing fails."""
 import pytest
 
 from autograder.catalog import REPO_ROOT
 from autograder.grade.batch import grade_all
 
 EXAMPLES = REPO_ROOT / "examples" / "submissions"
+_PASSED = []
 
 
 @pytest.fixture(scope="session")
@@ -13,3 +14,18 @@ def graded_examples(tmp_path_factory):
     out = tmp_path_factory.mktemp("grades")
     rows = grade_all(EXAMPLES, out, jobs=2)
     return out, dict(rows)
+
+
+def pytest_runtest_logreport(report):
+    if report.when == "call" and report.passed:
+        _PASSED.append(report.nodeid)
+
+
+def pytest_sessionfinish(session, exitstatus):
+    """Every selected test skipped (no root, no debootstrap...) is a run that proved nothing: it fails
+    as pytest fails a run that selected no test (exit status 5), so no make target passes empty."""
+    if exitstatus == pytest.ExitCode.OK and session.testscollected and not _PASSED:
+        session.exitstatus = pytest.ExitCode.NO_TESTS_COLLECTED
+        writer = session.config.get_terminal_writer()
+        writer.line("")
+        writer.line("no test ran: every selected test was skipped", red=True)
