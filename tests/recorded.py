@@ -12,8 +12,9 @@ A recording is keyed by what the sandbox was asked (the student's extracted code
 and given code, the calls, the time limits), never by the grader's version: editing a check,
 a tolerance or the scoring keeps it valid, and the replay then grades with the edited code.
 Editing the reference, a starter, a mutant, an alternative or a test's calls makes it stale:
-the replay then fails saying so, and ``python tests/recorded.py`` (run by ``make test-fast``
-when a recording is missing or stale) records that notebook again, in the sandbox (minutes).
+the replay then raises :class:`Stale`, and that notebook is recorded again, in the sandbox
+(minutes), saying so: by ``test_replay.py`` (so by ``make test-fast``) where a replay meets a
+missing or stale recording, or by ``python tests/recorded.py`` for every notebook.
 """
 import ast
 import dataclasses
@@ -362,15 +363,20 @@ def record(stem):
     write_atomic(recording_path(stem), json.dumps({"expected": expected, "batches": batches}))
 
 
+def record_saying_why(stem, why):
+    """:func:`record`, after saying on stderr why and that it takes minutes."""
+    print(f"recording {stem}'s sandbox results into {recording_path(stem)} ({why}; this runs the sandbox "
+          "and takes minutes)", file=sys.stderr, flush=True)
+    started = time.monotonic()
+    record(stem)
+    print(f"  recorded in {time.monotonic() - started:.0f} s", file=sys.stderr, flush=True)
+
+
 def ensure_recordings():
     """Record every notebook whose recording is missing or stale, saying so."""
     for notebook in NOTEBOOKS:
         if not is_current(notebook.stem):
-            print(f"recording {notebook.stem}'s sandbox results into {recording_path(notebook.stem)} "
-                  "(missing or stale; this runs the sandbox and takes minutes)", file=sys.stderr, flush=True)
-            started = time.monotonic()
-            record(notebook.stem)
-            print(f"  recorded in {time.monotonic() - started:.0f} s", file=sys.stderr, flush=True)
+            record_saying_why(notebook.stem, "missing or stale")
 
 
 if __name__ == "__main__":
