@@ -26,9 +26,10 @@ test: install
 	$(PY) -m ruff check autograder solutions tests bench
 	MPLBACKEND=Agg $(PY) -m pytest
 
-# After every edit, under a minute: everything but the marked slow groups; the hidden tests' checks
-# replayed on recorded sandbox results (recorded first when missing or stale: minutes, said so).
-# pytest exits 5 when no test ran: make fails then too.
+# After every edit, under a minute: everything but the marked slow groups, the hidden tests' checks
+# replayed on recorded sandbox results (a notebook whose recording the replay finds missing or stale
+# is recorded first: minutes, said so). pytest exits 5 when no test ran or every one skipped
+# (tests/conftest.py): make fails then too.
 .PHONY: test-fast
 test-fast: install
 	$(PY) -m ruff check autograder solutions tests bench
