@@ -18,6 +18,7 @@ missing or stale recording, or by ``python tests/recorded.py`` for every noteboo
 """
 import ast
 import dataclasses
+import functools
 import hashlib
 import json
 import sys
@@ -34,6 +35,7 @@ from autograder.catalog import BY_STEM, NOTEBOOKS, REPO_ROOT
 from autograder.grade.hidden import hidden_tests
 from autograder.grade.report import write_atomic
 from autograder.grade.runner import Reference
+from autograder.notebooks.read import code_cells
 from autograder.notebooks.source import node_source
 from autograder.sandbox import wire
 from autograder.sandbox.batches import BatchResult, CallResult
@@ -203,7 +205,7 @@ def mistakes_verdict(stem, mutants, scores, tests=None):
     return None
 
 
-def grade_variant(variant, sandbox, reference, tests=None):
+def grade_variant(variant, sandbox, reference, tests=None, from_file=True):
     """Grade one variant's notebook with the given sandbox and reference (no pictures).
 
     Parameters
@@ -214,15 +216,26 @@ def grade_variant(variant, sandbox, reference, tests=None):
     reference : autograder.grade.runner.Reference
     tests : sequence of autograder.testing.spec.Test, optional
         Default: the notebook's hidden tests.
+    from_file : bool
+        Grade the notebook written to a file, as a submission is (else its code cells, built
+        once: a replay grades the same variants many times).
 
     Returns
     -------
     autograder.testing.run.NotebookResult
     """
+    tests = tests or hidden_tests(variant.stem)
+    if not from_file:
+        return run_tests(variant.notebook, list(_cells(variant)), tests, sandbox, reference)
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / variant.notebook.filename
         nbformat.write(variant.build(), path)
-        return run_tests(variant.notebook, path, tests or hidden_tests(variant.stem), sandbox, reference)
+        return run_tests(variant.notebook, path, tests, sandbox, reference)
+
+
+@functools.lru_cache(maxsize=None)
+def _cells(variant):
+    return tuple(code_cells(variant.build()))
 
 
 # ---- the recording -------------------------------------------------------------------------------
@@ -318,7 +331,8 @@ def replay(variant, recording, tests=None):
     Stale
         When the recording does not hold what the grading asks.
     """
-    return grade_variant(variant, ReplaySandbox(recording), RecordedReference(variant.notebook, recording), tests)
+    return grade_variant(variant, ReplaySandbox(recording), RecordedReference(variant.notebook, recording), tests,
+                         from_file=False)
 
 
 def _passing(test):
