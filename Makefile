@@ -26,6 +26,15 @@ test: install
 	$(PY) -m ruff check autograder solutions tests bench
 	MPLBACKEND=Agg $(PY) -m pytest
 
+# After every edit, under a minute: everything but the marked slow groups, the hidden tests' checks
+# replayed on recorded sandbox results (a notebook whose recording the replay finds missing or stale
+# is recorded first: minutes, said so). pytest exits 5 when no test ran or every one skipped
+# (tests/conftest.py): make fails then too.
+.PHONY: test-fast
+test-fast: install
+	$(PY) -m ruff check autograder solutions tests bench
+	MPLBACKEND=Agg $(PY) -m pytest -q -m 'not (sandbox or notebooks or solutions or slow or container)'
+
 # Gradescope played from nothing (root, debootstrap; a few minutes): the zip's setup.sh on a
 # fresh Debian, then run_autograder for each submission in a fresh container of that image.
 .PHONY: test-gradescope

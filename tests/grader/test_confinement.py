@@ -19,6 +19,8 @@ from autograder.sandbox import confine
 from hostile_code import THREADS
 from sandboxing import MODES, TOKEN, editable, grader_environment, require, run_as, scratch_folder
 
+pytestmark = pytest.mark.sandbox
+
 EXAMPLES = REPO_ROOT / "examples" / "submissions"
 CLASSMATE = EXAMPLES / "full_marks" / "analytic_problems.ipynb"
 

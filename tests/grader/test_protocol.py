@@ -21,6 +21,8 @@ from autograder.sandbox.session import Sandbox
 from autograder.testing.run import test_name as full_name
 from hostile_code import PIPES
 
+pytestmark = pytest.mark.sandbox
+
 UNICYCLE = BY_STEM["unicycle_optimal_control"]
 
 
