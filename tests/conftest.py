@@ -3,8 +3,17 @@ import pytest
 
 from autograder.catalog import REPO_ROOT
 from autograder.grade.batch import grade_all
+from autograder.grade.expected import ensure_expected, seed_path
 
 EXAMPLES = REPO_ROOT / "examples" / "submissions"
+
+
+@pytest.fixture(scope="session")
+def expected_values():
+    """This grader version's expected values, made as production makes them (in processes of
+    their own, kept in build/expected; the grader computes none): the JAX seed's path."""
+    ensure_expected()
+    return seed_path()
 
 
 @pytest.fixture(scope="session")

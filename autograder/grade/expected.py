@@ -29,6 +29,8 @@ from pathlib import Path
 from ..catalog import NOTEBOOKS, REPO_ROOT
 from ..sandbox import wire
 from ..sandbox.session import COMPILATION_ENVIRONMENT
+from ..testing.reference import MissingExpected
+from ..testing.spec import Result
 from .version import grader_version
 from .report import write_atomic
 
@@ -73,7 +75,11 @@ def ensure_expected():
 
 
 def load_expected(notebook):
-    """The reference's values and times of one notebook, empty when not computed.
+    """The reference's values and times of one notebook, as this grader version computed them.
+
+    Parameters
+    ----------
+    notebook : autograder.catalog.Notebook
 
     Returns
     -------
@@ -81,13 +87,44 @@ def load_expected(notebook):
         {test key: {call index: value}}.
     seconds : dict
         {test key: CPU seconds the reference took for the test's calls}.
+
+    Raises
+    ------
+    MissingExpected
+        When they were not computed (or the file is unreadable): :func:`ensure_expected` makes them.
     """
+    path = cache_path(notebook)
     try:
-        data = json.loads(cache_path(notebook).read_text())
+        data = json.loads(path.read_text())
         values = {test: {int(i): wire.decode(v) for i, v in entry["calls"].items()} for test, entry in data.items()}
         return values, {test: float(entry["seconds"]) for test, entry in data.items()}
-    except (OSError, ValueError, KeyError, TypeError, AttributeError):
-        return {}, {}
+    except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
+        raise MissingExpected(f"the expected values of {notebook.stem} for this grader version cannot be "
+                              f"read from {path} ({type(exc).__name__}); ensure_expected() makes them") from exc
+
+
+def reference_values(test, module):
+    """The reference's value of each of a case's calls, in order: what the expected values hold.
+
+    Parameters
+    ----------
+    test : autograder.testing.spec.Case
+    module : module
+        The notebook's ``solutions`` module.
+
+    Returns
+    -------
+    list
+    """
+    values = []
+
+    def resolve(arg):
+        return arg.take(values[arg.call]) if isinstance(arg, Result) else arg
+
+    for call in test.calls:
+        values.append(getattr(module, call.function)(*map(resolve, call.args),
+                                                     **{k: resolve(v) for k, v in call.kwargs.items()}))
+    return values
 
 
 def compute(stem):
@@ -95,17 +132,15 @@ def compute(stem):
     CPU seconds each test's calls took: ``{test key: {"calls": {index: value}, "seconds": s}}``."""
     import importlib
 
-    from ..testing.outcome import Outcome
     from .hidden import hidden_tests
     module = importlib.import_module(next(nb.reference for nb in NOTEBOOKS if nb.stem == stem))
     jax = sys.modules.get("jax")
     entries = {}
     for test in hidden_tests(stem):
-        outcome = Outcome(test, [], module)
         if jax is not None:
             jax.clear_caches()  # compiled as a fresh worker compiles: from nothing but the seed
         started = time.process_time()
-        values = [outcome.reference(i) for i in range(len(test.calls))]
+        values = reference_values(test, module)
         seconds = time.process_time() - started
         entries[test.key] = {"calls": {str(i): wire.encode(v) for i, v in enumerate(values)}, "seconds": seconds}
     return entries

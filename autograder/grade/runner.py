@@ -1,37 +1,39 @@
 """Grade one submission: every notebook's hidden tests, with the reference filling in."""
-import importlib
-
 from ..catalog import NOTEBOOKS
 from ..sandbox.session import Sandbox
+from ..testing.reference import MissingExpected, Reference
 from ..testing.run import run_tests
 from .expected import load_expected, seed_path
 from .hidden import hidden_figures, hidden_tests
 from .references import dependencies, given_chunks, reference_chunks, secret_lines
 
 
-class Reference:
-    """The reference code of one notebook, as the hidden tests need it.
+class NotebookReference(Reference):
+    """The reference of one notebook, as the hidden tests need it: its values from the
+    expected-values process, its code from its ``solutions`` module.
 
     Parameters
     ----------
     notebook : autograder.catalog.Notebook
+
+    Raises
+    ------
+    MissingExpected
+        When this grader version's expected values of the notebook were not made
+        (:func:`autograder.grade.expected.ensure_expected` makes them).
     """
 
     def __init__(self, notebook):
         self.notebook = notebook
         self._expected, self._seconds = load_expected(notebook)
 
-    @property
-    def module(self):
-        """The reference module (imported only when a check needs more than the expected values)."""
-        return importlib.import_module(self.notebook.reference)
-
     def expected(self, test):
-        """The reference's values of a test's calls, computed beforehand (by call index)."""
-        return self._expected.get(test.key, {})
+        try:
+            return self._expected[test.key]
+        except KeyError:
+            raise MissingExpected(f"no expected values for {self.notebook.stem}::{test.key}") from None
 
     def seconds(self, test):
-        """CPU seconds the reference took for a test's calls (None when not measured)."""
         return self._seconds.get(test.key)
 
     def dependencies(self, function):
@@ -44,7 +46,7 @@ class Reference:
         return given_chunks(self.notebook, drivers)
 
     def scrub(self, text):
-        """``text`` with every line that quotes the reference's non-public source withheld."""
+        """Every line that quotes the reference's non-public source withheld."""
         secret = secret_lines(self.notebook)
         return "\n".join("(withheld: this line quotes the reference solution)"
                          if any(s in line for s in secret) else line for line in text.split("\n"))
@@ -65,7 +67,7 @@ def grade_notebook(notebook, path, sandbox, pictures=True):
     -------
     autograder.testing.run.NotebookResult
     """
-    return run_tests(notebook, path, hidden_tests(notebook.stem), sandbox, Reference(notebook),
+    return run_tests(notebook, path, hidden_tests(notebook.stem), sandbox, NotebookReference(notebook),
                      hidden_figures(notebook.stem) if pictures else ())
 
 

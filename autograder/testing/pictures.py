@@ -11,6 +11,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 from .budget import OverBudget, within  # noqa: E402
 from .compare import as_array  # noqa: E402
 from .outcome import Outcome  # noqa: E402
+from .reference import MissingExpected  # noqa: E402
 
 #: Most numbers a picture draws from a student's values; more are not drawn (drawing is C code
 #: that a time budget interrupts only once it returns).
@@ -42,12 +43,12 @@ def draw_all(figures, tests, results, reference):
     Parameters
     ----------
     figures : sequence of autograder.testing.spec.Figure
-    tests : dict of str to autograder.testing.spec.Test
+    tests : dict of str to autograder.testing.spec.Case
         Tests by ``<function>::<name>``.
     results : dict of str to list of CallResult
         The student's results, by the same key.
-    reference : object
-        The run's reference (``module``, ``expected(test)``), for the reference's curves.
+    reference : autograder.testing.reference.Reference
+        The run's reference, for the reference's curves.
 
     Returns
     -------
@@ -60,10 +61,12 @@ def draw_all(figures, tests, results, reference):
         try:
             with within(figure.budget):
                 test = tests[figure.test]
-                outcome = Outcome(test, results[figure.test], reference.module, reference.expected(test))
+                outcome = Outcome(test, results[figure.test], reference.expected(test))
                 drawn = figure.draw(outcome, plt.subplots)
                 if drawn is not None:
                     pictures.append((figure.title, png_data_uri(drawn)))
+        except MissingExpected:  # the grader's fault, not a student's undrawable value
+            raise
         except (Exception, OverBudget):  # the student's values cannot be drawn: no picture, nothing else lost
             plt.close("all")
     return pictures

@@ -8,6 +8,7 @@ from ..sandbox import wire
 from .budget import OverBudget, within
 from .outcome import Outcome
 from .pictures import draw_all
+from .reference import MissingExpected, NoReference
 from .spec import WHOLE_CHAIN, Result, Score
 
 #: How the sandbox's error report marks an error raised inside reference code that stood in
@@ -16,8 +17,8 @@ IN_REFERENCE = "inside the reference code"
 
 
 @dataclass
-class TestResult:
-    """One test's result, as it goes into results.json."""
+class CaseResult:
+    """One case's result, as it goes into results.json (as a test named :func:`qualified_name`)."""
 
     name: str
     function: str
@@ -49,32 +50,8 @@ class NotebookResult:
         return round(sum(t.max_score for t in self.tests), 4)
 
 
-class NoReference:
-    """What a run has of the reference when it has none (a student's self-check)."""
-
-    module = None
-
-    def dependencies(self, function):
-        return []
-
-    def chunks(self, names):
-        return []
-
-    def given(self, drivers):
-        return []
-
-    def scrub(self, text):
-        return text
-
-    def expected(self, test):
-        return {}
-
-    def seconds(self, test):
-        return None
-
-
-def test_name(notebook, test):
-    """``<notebook stem>::<function>::<test name>``, as the contract requires."""
+def qualified_name(notebook, test):
+    """``<notebook stem>::<function>::<test name>``: a case's name in results, as the contract requires."""
     return f"{notebook.stem}::{test.key}"
 
 
@@ -93,7 +70,7 @@ def _case(test, reference):
 
 def _result(notebook, test, fraction, message=""):
     verdict = f"Passed. {message}".strip() if fraction >= 1 else f"Failed: {message}"  # a pass may carry a note
-    return TestResult(test_name(notebook, test), test.function, round(test.points * fraction, 4),
+    return CaseResult(qualified_name(notebook, test), test.function, round(test.points * fraction, 4),
                       test.points, f"{test.what}\n{verdict}")
 
 
@@ -105,6 +82,8 @@ def _score(notebook, test, outcome):
     try:
         with within(test.budget):
             score = test.check(outcome)
+    except MissingExpected:  # the grader's fault: not to be scored as the student's bad value
+        raise
     except OverBudget:
         score = Score(0.0, f"checking your values took too long: the check stopped after {test.budget:g} s")
     except Exception as exc:  # the student's value broke a check: it earns nothing
@@ -152,13 +131,11 @@ def run_tests(notebook, path, tests, sandbox, reference=None, figures=()):
     path : pathlib.Path or list of autograder.notebooks.read.CodeCell
         The student's copy (it may be missing or broken), or the code cells themselves (what a
         notebook's kernel ran, for the self-check inside a notebook).
-    tests : sequence of autograder.testing.spec.Test
+    tests : sequence of autograder.testing.spec.Case
     sandbox : autograder.sandbox.session.Sandbox
-    reference : object, optional
-        Gives the reference code the tests need (``module``,
-        ``dependencies(function)``, ``chunks(names)``, ``given(drivers)``)
-        and removes it from feedback (``scrub(text)``);
-        default: none, and every test runs the student's own chain.
+    reference : autograder.testing.reference.Reference, optional
+        The reference's values and code; default :class:`~autograder.testing.reference.NoReference`,
+        and every case runs the student's own chain.
     figures : sequence of autograder.testing.spec.Figure
         Pictures to draw from the student's results.
 
@@ -211,7 +188,7 @@ def run_tests(notebook, path, tests, sandbox, reference=None, figures=()):
         _note_reference_time(results, test, reference)
         graded = alone or test
         expected = {} if alone is not None and alone is not test else reference.expected(test)
-        result = _score(notebook, graded, Outcome(graded, results, reference.module, expected))
+        result = _score(notebook, graded, Outcome(graded, results, expected))
         if alone is not None:
             result.output += (f"\n(Graded with your own {', '.join(deps[test.function])}: with the reference's "
                               "in their place, your function failed inside them, which is no fault of yours.)")

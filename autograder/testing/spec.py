@@ -36,6 +36,22 @@ class Result:
     call: int
     item: tuple = ()
 
+    def take(self, value):
+        """The argument, out of the value that call ``call`` returned.
+
+        Parameters
+        ----------
+        value : object
+            What the earlier call returned (the student's or the reference's).
+
+        Returns
+        -------
+        object
+        """
+        for i in self.item:
+            value = value[i]
+        return value
+
 
 @dataclass(frozen=True)
 class Call:
@@ -63,8 +79,8 @@ class Score:
 
 
 @dataclass(frozen=True)
-class Test:
-    """One hidden test.
+class Case:
+    """One test case: a hidden test or a public self-check.
 
     Parameters
     ----------
@@ -96,7 +112,7 @@ class Test:
         Seconds the check may compute on the student's values in the grader.
     limit_factor, compile_allowance : float
         How the sandbox's time limit is sized from the reference's time.
-    alone : Test, optional
+    alone : Case, optional
         What to run instead, with the student's own functions, when a call of
         an isolated test fails inside the reference code standing in for
         them (``jax.jacfwd`` through the reference's odeint): same function,

@@ -12,7 +12,7 @@ from autograder.catalog import BY_STEM, NOTEBOOKS
 from autograder.grade.hidden import hidden_tests
 from autograder.grade.runner import grade_notebook
 from autograder.notebooks.source import node_source
-from autograder.testing.run import test_name as full_name
+from autograder.testing.run import qualified_name
 from autograder.sandbox.batches import BatchResult, CallResult
 from autograder.sandbox.session import Sandbox
 from autograder.assign.mutants import MUTANTS, rounds
@@ -21,8 +21,9 @@ ALTERNATIVES = Path(__file__).parent / "alternatives"
 
 
 @pytest.fixture(scope="module")
-def sandbox():
-    with Sandbox() as sb:
+def sandbox(expected_values):
+    """A sandbox as grading sets it up: seeded with the compiled operations the expected values left."""
+    with Sandbox(seed_cache=expected_values) as sb:
         yield sb
 
 
@@ -80,7 +81,7 @@ def test_each_mistake_costs_its_own_function_only(stem, index, group, sandbox, t
 
 def _is_isolated(notebook, test_result):
     return next(t for t in hidden_tests(notebook.stem)
-                if full_name(notebook, t) == test_result.name).isolated
+                if qualified_name(notebook, t) == test_result.name).isolated
 
 
 def alternative(path):
@@ -152,7 +153,7 @@ class RecordingSandbox:
 
 
 @pytest.mark.parametrize("notebook", NOTEBOOKS, ids=[nb.stem for nb in NOTEBOOKS])
-def test_no_reference_is_loaded_before_the_tests_of_its_function(notebook, tmp_path):
+def test_no_reference_is_loaded_before_the_tests_of_its_function(notebook, tmp_path, expected_values):
     """The submission's compilation cache then never holds a reference program a test could use."""
     nb = solve_notebook(notebook)
     recorder = RecordingSandbox()

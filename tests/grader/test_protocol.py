@@ -17,7 +17,7 @@ from autograder.grade.references import given_chunks, reference_chunks
 from autograder.grade.runner import grade_notebook
 from autograder.sandbox import batches, wire
 from autograder.sandbox.session import Sandbox
-from autograder.testing.run import test_name as full_name
+from autograder.testing.run import qualified_name
 
 UNICYCLE = BY_STEM["unicycle_optimal_control"]
 
@@ -306,14 +306,15 @@ def test_reference_functions_keep_their_filename_and_run(sandbox):
 # -- given code brings its own imports -------------------------------------------------------------
 
 @pytest.mark.parametrize("imports", ["", "import numpy\nnp = 3\n"], ids=["no_numpy", "np_shadowed"])
-def test_given_code_runs_with_its_own_imports_whatever_the_student_imported(imports, sandbox, tmp_path):
+def test_given_code_runs_with_its_own_imports_whatever_the_student_imported(imports, sandbox, tmp_path,
+                                                                            expected_values):
     nb = solve_notebook(UNICYCLE)
     header = next(c for c in nb.cells if c.cell_type == "code" and "import numpy as np" in c.source)
     header.source = header.source.replace("import numpy as np\n", imports)
     path = tmp_path / UNICYCLE.filename
     nbformat.write(nb, path)
     result = grade_notebook(UNICYCLE, path, sandbox)
-    chain = {full_name(UNICYCLE, t) for t in hidden_tests(UNICYCLE.stem) if not t.isolated}
+    chain = {qualified_name(UNICYCLE, t) for t in hidden_tests(UNICYCLE.stem) if not t.isolated}
     outputs = {t.name: t.output for t in result.tests if t.name in chain}
     assert outputs and all("Passed." in text for text in outputs.values()), outputs
 

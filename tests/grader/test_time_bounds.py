@@ -18,15 +18,15 @@ from autograder.grade.batch import grade_all
 from autograder.grade.expected import ensure_expected, load_expected
 from autograder.grade.hidden import hidden_tests
 from autograder.grade.hidden import unicycle_optimal_control as hidden
-from autograder.grade.runner import Reference
+from autograder.grade.runner import NotebookReference
 from autograder.sandbox.batches import BatchResult, CallResult
 from autograder.testing import pictures
 from autograder.testing.budget import OverBudget, within
 from autograder.testing.compare import mismatch
 from autograder.testing.outcome import Outcome
+from autograder.testing.reference import NoReference
 from autograder.testing.run import run_tests
-from autograder.testing.spec import Call, Figure, Score
-from autograder.testing.spec import Test as Spec
+from autograder.testing.spec import Call, Case, Figure, Score
 from solutions import unicycle_optimal_control as ref
 
 NOTEBOOK = BY_STEM["unicycle_optimal_control"]
@@ -86,9 +86,9 @@ class FakeSandbox:
 
 
 def test_a_check_past_its_budget_costs_its_own_test_only(tmp_path):
-    slow = Spec("unicycle_dynamics", "slow", "a check that never ends", 1, (Call("unicycle_dynamics"),),
+    slow = Case("unicycle_dynamics", "slow", "a check that never ends", 1, (Call("unicycle_dynamics"),),
                 lambda outcome: spin(60), budget=0.3)
-    quick = Spec("hamiltonian", "quick", "a check that passes", 1, (Call("hamiltonian"),), lambda outcome: Score(1.0))
+    quick = Case("hamiltonian", "quick", "a check that passes", 1, (Call("hamiltonian"),), lambda outcome: Score(1.0))
     path = tmp_path / NOTEBOOK.filename
     nbformat.write(solve_notebook(NOTEBOOK), path)
     started = time.monotonic()
@@ -105,7 +105,7 @@ def test_time_limits_are_sized_from_the_reference_and_said_on_a_time_out(tmp_pat
     path = tmp_path / NOTEBOOK.filename
     nbformat.write(solve_notebook(NOTEBOOK), path)
     sandbox = FakeSandbox(CallResult("timeout", message="this call timed out after 9 s"))
-    result = run_tests(NOTEBOOK, path, hidden_tests(NOTEBOOK.stem), sandbox, Reference(NOTEBOOK))
+    result = run_tests(NOTEBOOK, path, hidden_tests(NOTEBOOK.stem), sandbox, NotebookReference(NOTEBOOK))
     for test in hidden_tests(NOTEBOOK.stem):
         limit = sandbox.timeouts[tuple(c.function for c in test.calls)]
         assert limit == pytest.approx(min(test.timeout, test.limit_factor * seconds[test.key] + test.compile_allowance),
@@ -117,7 +117,7 @@ def test_time_limits_are_sized_from_the_reference_and_said_on_a_time_out(tmp_pat
 
 def shooting_outcome(p0, T):
     return Outcome(CHAIN, [CallResult("ok", (np.asarray(p0, dtype=float), T)),
-                           CallResult("timeout", message="this call timed out")], ref, {})
+                           CallResult("timeout", message="this call timed out")])
 
 
 @pytest.mark.parametrize("p0, T, words", [
@@ -153,8 +153,8 @@ def test_huge_values_are_neither_drawn_nor_converted():
     assert time.process_time() - started < 1
     drawn = []
     figure = Figure("a picture", "f::t", lambda outcome, subplots: drawn.append(1))
-    test = Spec("f", "t", "", 1, (Call("f"),), None)
-    reference = type("R", (), {"module": None, "expected": lambda self, t: {}})()
+    test = Case("f", "t", "", 1, (Call("f"),), None)
+    reference = NoReference()
     pictures.draw_all([figure], {"f::t": test}, {"f::t": [CallResult("ok", np.zeros(10**6))]}, reference)
     assert not drawn
     slow = Figure("a slow picture", "f::t", lambda outcome, subplots: spin(60), budget=0.3)
@@ -163,11 +163,11 @@ def test_huge_values_are_neither_drawn_nor_converted():
     assert time.process_time() - started < 2
 
 
-def test_whole_chain_is_a_line_of_its_own(tmp_path):
+def test_whole_chain_is_a_line_of_its_own(tmp_path, expected_values):
     path = tmp_path / NOTEBOOK.filename
     nbformat.write(solve_notebook(NOTEBOOK), path)
     result = run_tests(NOTEBOOK, path, hidden_tests(NOTEBOOK.stem), FakeSandbox(CallResult("missing")),
-                       Reference(NOTEBOOK))
+                       NotebookReference(NOTEBOOK))
     chain = [t for t in result.tests if t.function == "whole_chain"]
     assert [t.name for t in chain] == ["unicycle_optimal_control::whole_chain::single_shooting"]
     assert "unicycle_dynamics also failed their own tests" in chain[0].output

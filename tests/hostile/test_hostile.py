@@ -18,7 +18,7 @@ import pytest
 from autograder.assign.solved import fill_stubs, reference_source
 from autograder.catalog import BY_STEM
 from autograder.grade.hidden import hidden_tests
-from autograder.testing.run import test_name as full_name
+from autograder.testing.run import qualified_name
 from autograder.grade.references import secret_lines
 from corpus import CASES
 from sandboxing import INSTALLS, MODES, TOKEN, grader_environment, leftover_processes, require, run_as, scratch_folder
@@ -63,7 +63,7 @@ def results(graded, case):
     return json.loads((graded["out"] / case.name / "results.json").read_text())
 
 
-ISOLATED = {full_name(NOTEBOOK, t) for t in hidden_tests(NOTEBOOK.stem) if t.isolated}
+ISOLATED = {qualified_name(NOTEBOOK, t) for t in hidden_tests(NOTEBOOK.stem) if t.isolated}
 
 
 def function_scores(document, isolated_only=False):

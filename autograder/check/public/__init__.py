@@ -8,5 +8,5 @@ import importlib
 
 
 def public_checks(stem):
-    """The tuple of :class:`autograder.testing.spec.Test` of one notebook's self-check."""
+    """The tuple of :class:`autograder.testing.spec.Case` of one notebook's self-check."""
     return importlib.import_module(f"{__name__}.{stem}").CHECKS

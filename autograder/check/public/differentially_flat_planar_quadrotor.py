@@ -6,7 +6,7 @@ from numpy.polynomial import Polynomial
 from ...testing.checks import per_call
 from ...testing.compare import as_array
 from ...testing.properties import equals, has_shape
-from ...testing.spec import Call, Result, Test
+from ...testing.spec import Call, Result, Case
 
 HOVER = np.array([1.0, 0.0, 2.0, 0.0, 0.0, 0.0])
 GOAL = np.array([4.0, 0.0, 3.0, 0.0, 0.0, 0.0])
@@ -33,22 +33,22 @@ def _uses_n_basis(outcome, i):
 
 
 CHECKS = (
-    Test("get_flat_output_derivatives", "hover",
+    Case("get_flat_output_derivatives", "hover",
          "At a hover the flat outputs are the position and every derivative is 0.", 1,
          (Call("get_flat_output_derivatives", (HOVER,)),),
          per_call(equals((np.array([1.0, 0, 0, 0]), np.array([2.0, 0, 0, 0])), atol=1e-12))),
-    Test("get_flat_output_derivatives", "gravity",
+    Case("get_flat_output_derivatives", "gravity",
          "With g = 3.7 (Mars), a level state tilted by 0.3 rad has x'' = -3.7 tan(0.3): the argument g is used.", 1,
          (Call("get_flat_output_derivatives", (np.array([0.0, 0.0, 0.0, 0.0, 0.3, 0.0]),), {"g": 3.7}),),
          per_call(equals((np.array([0.0, 0.0, -3.7 * np.tan(0.3), 0.0]), np.zeros(4)), atol=1e-12))),
-    Test("plan_flat_trajectory", "n_basis",
+    Case("plan_flat_trajectory", "n_basis",
          "With n_basis = 10 each flat output uses more than 8 and at most 10 coefficients.", 1,
          (Call("plan_flat_trajectory", (HOVER, GOAL, 2.0), {"n_basis": 10}),), per_call(_uses_n_basis)),
-    Test("flat_outputs_to_states_controls", "shapes", "States (len(t), 6) and controls (len(t), 2).", 1,
+    Case("flat_outputs_to_states_controls", "shapes", "States (len(t), 6) and controls (len(t), 2).", 1,
          (Call("flat_outputs_to_states_controls",
                (Polynomial([0.0, 1.0]), Polynomial([1.0, 0.0, 0.5]), np.linspace(0, 1, 4))),),
          per_call(has_shape((4, 6), (4, 2)))),
-    Test("plan_flat_trajectory", "boundary_states",
+    Case("plan_flat_trajectory", "boundary_states",
          "Your plan, recovered by your flat_outputs_to_states_controls, starts and ends at the "
          "requested hovers.", 1,
          (Call("plan_flat_trajectory", (HOVER, GOAL, 2.0)),

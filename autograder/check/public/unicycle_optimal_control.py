@@ -5,7 +5,7 @@ import numpy as np
 from ...testing.checks import failure, per_call
 from ...testing.compare import as_array, mismatch
 from ...testing.properties import equals, has_shape
-from ...testing.spec import Call, Score, Test
+from ...testing.spec import Call, Score, Case
 
 ALPHA = 0.25
 X = np.array([1.0, -2.0, 0.7])
@@ -60,21 +60,21 @@ def _trajectory_shapes(outcome, i):
 
 
 CHECKS = (
-    Test("unicycle_dynamics", "by_hand", "Driving east at v = 1 from heading 0 gives dx/dt = (1, 0, 0).", 1,
+    Case("unicycle_dynamics", "by_hand", "Driving east at v = 1 from heading 0 gives dx/dt = (1, 0, 0).", 1,
          (Call("unicycle_dynamics", (np.zeros(3), np.array([1.0, 0.0]))),),
          per_call(equals(np.array([1.0, 0.0, 0.0]), atol=1e-12))),
-    Test("hamiltonian", "at_rest", "With u = 0 the Hamiltonian is alpha = 0.25 whatever x and p.", 1,
+    Case("hamiltonian", "at_rest", "With u = 0 the Hamiltonian is alpha = 0.25 whatever x and p.", 1,
          (Call("hamiltonian", (X, P, np.zeros(2))),), per_call(equals(ALPHA, atol=1e-12))),
-    Test("optimal_control", "minimises_H", "u* minimises H = alpha + v^2 + omega^2 + p . f over u.", 1,
+    Case("optimal_control", "minimises_H", "u* minimises H = alpha + v^2 + omega^2 + p . f over u.", 1,
          (Call("optimal_control", (X, P)),), per_call(_minimises)),
-    Test("noc_ode", "from_hamiltonian",
+    Case("noc_ode", "from_hamiltonian",
          "(dx/dt, dp/dt) = (dH/dp, -dH/dx) at u* (your optimal_control; finite differences of H).", 1,
          (Call("optimal_control", (X, P)), Call("noc_ode", ((X, P), 0.0))), _costate_from_hamiltonian,
          isolated=False),
-    Test("noc_trajectories", "shapes", "Shapes (N,), (N, 3), (N, 2), (N, 3); ts from 0 to T; xs from x0.", 1,
+    Case("noc_trajectories", "shapes", "Shapes (N,), (N, 3), (N, 2), (N, 3); ts from 0 to T; xs from x0.", 1,
          (Call("noc_trajectories", (X, P, 3.0)),), per_call(_trajectory_shapes), timeout=120),
-    Test("boundary_residual", "shape", "Four terminal conditions, shape (4,).", 1,
+    Case("boundary_residual", "shape", "Four terminal conditions, shape (4,).", 1,
          (Call("boundary_residual", (P, 3.0, X, np.zeros(3))),), per_call(has_shape((4,))), timeout=120),
-    Test("newton_step", "shapes", "One Newton step returns p0 of shape (3,) and a scalar T.", 1,
+    Case("newton_step", "shapes", "One Newton step returns p0 of shape (3,) and a scalar T.", 1,
          (Call("newton_step", (P, 3.0, X, np.zeros(3))),), per_call(has_shape((3,), ())), timeout=120),
 )

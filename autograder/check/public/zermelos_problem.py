@@ -4,7 +4,7 @@ import numpy as np
 
 from ...testing.checks import per_call
 from ...testing.compare import as_array
-from ...testing.spec import Call, Test
+from ...testing.spec import Call, Case
 
 M, v, l = 10, 1, 5
 T_F, N, U_MAX = 10.0, 20, 1.0
@@ -54,11 +54,11 @@ def _shooting(outcome, i):
 
 
 CHECKS = (
-    Test("zermelo_direct_collocation", "feasible",
+    Case("zermelo_direct_collocation", "feasible",
          "For (t_f, N, u_max) = (10, 20, 1): shapes, Euler dynamics, boundary conditions and bounds hold.", 1,
          (Call("zermelo_direct_collocation", (T_F, N, U_MAX), {"verbose": False}),), per_call(_collocation),
          timeout=120),
-    Test("zermelo_direct_shooting", "feasible",
+    Case("zermelo_direct_shooting", "feasible",
          "For (t_f, N, u_max) = (10, 20, 1): the Euler rollout of your controls reaches (M, l) within bounds.", 1,
          (Call("zermelo_direct_shooting", (T_F, N, U_MAX), {"verbose": False}),), per_call(_shooting),
          timeout=120),

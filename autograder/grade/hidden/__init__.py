@@ -3,7 +3,7 @@ import importlib
 
 
 def hidden_tests(stem):
-    """The tuple of :class:`autograder.testing.spec.Test` of one notebook."""
+    """The tuple of :class:`autograder.testing.spec.Case` of one notebook."""
     return importlib.import_module(f"{__name__}.{stem}").TESTS
 
 

@@ -6,7 +6,7 @@ import numpy as np
 from solutions import analytic_problems as ref
 
 from ...testing.checks import Recorder, failure, matches_reference, per_call, replay
-from ...testing.spec import Call, Figure, Score, Test
+from ...testing.spec import Call, Figure, Score, Case
 
 GRID = np.linspace(0.0, 1.0, 41)
 EL_TIMES = np.linspace(0.1, 0.9, 9)
@@ -41,7 +41,7 @@ def _boundary(function, times, values, atol):
             return f"returned shape {got.shape} for {len(values)} input times"
         wrong = [f"x({t:g})" for t, want, g in zip(times, values, got) if not abs(g - want) <= atol]
         return f"boundary condition not met at {', '.join(wrong)}" if wrong else None
-    return Test(function, "boundary_conditions", f"{function} meets its boundary conditions.", 1,
+    return Case(function, "boundary_conditions", f"{function} meets its boundary conditions.", 1,
                 (Call(function, (np.array(times),)),), per_call(reason))
 
 
@@ -78,32 +78,32 @@ _ZERMELO_CASES = [(x0, y0, v, beta) for x0, y0 in [(3.0, 4.0), (-2.0, 1.5), (5.0
 _DENSE = np.linspace(0.0, 1.0, 2001)
 
 TESTS = (
-    Test("extremal_curve", "grid", "x(t) on a grid of times in [0, 1] equals the extremal.", 3,
+    Case("extremal_curve", "grid", "x(t) on a grid of times in [0, 1] equals the extremal.", 3,
          (Call("extremal_curve", (GRID,)),), matches_reference(rtol=1e-6, atol=1e-8)),
     _boundary("extremal_curve", (0.0, 1.0), (1.0, 3.0), 1e-6),
-    Test("extremal_curve", "euler_lagrange",
+    Case("extremal_curve", "euler_lagrange",
          "Your x(t) satisfies the Euler-Lagrange equation (checked by finite differences).", 2,
          _sampled("extremal_curve", ref.problem1_euler_lagrange_residual, EL_TIMES),
          _helper_check(ref.problem1_euler_lagrange_residual, (EL_TIMES,),
                        lambda r: np.max(np.abs(r)) < 1e-3,
                        lambda r: f"the Euler-Lagrange residual reaches {np.max(np.abs(r)):.1e}")),
-    Test("min_effort_state", "grid", "x*(t) on a grid of times in [0, 1] equals the optimal state.", 3,
+    Case("min_effort_state", "grid", "x*(t) on a grid of times in [0, 1] equals the optimal state.", 3,
          (Call("min_effort_state", (GRID,)),), matches_reference(rtol=1e-6, atol=1e-8)),
     _boundary("min_effort_state", (0.0, 1.0), (2.0, 0.0), 1e-6),
-    Test("min_effort_control", "grid", "u*(t) on a grid of times in [0, 1] equals the optimal control.", 3,
+    Case("min_effort_control", "grid", "u*(t) on a grid of times in [0, 1] equals the optimal control.", 3,
          (Call("min_effort_control", (GRID,)),), matches_reference(rtol=1e-6, atol=1e-8)),
-    Test("min_effort_control", "dynamics",
+    Case("min_effort_control", "dynamics",
          "Your x*(t) and u*(t) satisfy xdot = 2x + u (finite differences on a grid).", 1,
          (Call("min_effort_state", (GRID[1:-1] - 1e-5,)), Call("min_effort_state", (GRID[1:-1] + 1e-5,)),
           Call("min_effort_state", (GRID[1:-1],)), Call("min_effort_control", (GRID[1:-1],))),
          _dynamics_check, isolated=False),
-    Test("min_effort_control", "cost", "The cost of your u*(t) equals the minimum cost J*.", 1,
+    Case("min_effort_control", "cost", "The cost of your u*(t) equals the minimum cost J*.", 1,
          (Call("min_effort_control", (_DENSE,)),), _cost_check),
-    Test("zermelo_min_time", "cases",
+    Case("zermelo_min_time", "cases",
          "The transfer time for several starting points, speeds and currents (beta = 0 included).", 4,
          tuple(Call("zermelo_min_time", case) for case in _ZERMELO_CASES),
          matches_reference(rtol=1e-6, atol=1e-9)),
-    Test("zermelo_min_time", "vectorised", "zermelo_min_time broadcasts over array arguments.", 1,
+    Case("zermelo_min_time", "vectorised", "zermelo_min_time broadcasts over array arguments.", 1,
          (Call("zermelo_min_time", tuple(np.array(c) for c in zip(*_ZERMELO_CASES))),),
          matches_reference(rtol=1e-6, atol=1e-9)),
 )

@@ -6,7 +6,7 @@ from solutions import differentially_flat_planar_quadrotor as ref
 
 from ...testing.checks import failure, matches_reference, per_call
 from ...testing.compare import as_array
-from ...testing.spec import Call, Figure, Result, Score, Test
+from ...testing.spec import Call, Figure, Result, Score, Case
 
 HOVER_0 = np.zeros(6)
 HOVER_F = np.array([4.0, 0.0, 2.0, 0.0, 0.0, 0.0])
@@ -108,37 +108,37 @@ def _fd_calls():
 
 
 TESTS = (
-    Test("get_flat_output_derivatives", "states",
+    Case("get_flat_output_derivatives", "states",
          "Flat outputs and their derivatives at hover, tilted and moving states, with and without "
          "vertical acceleration and jerk.", 3,
          tuple(Call("get_flat_output_derivatives", (s, ydd, yddd)) for s, ydd, yddd in STATES),
          matches_reference(rtol=1e-8, atol=1e-10)),
-    Test("get_flat_output_derivatives", "gravity",
+    Case("get_flat_output_derivatives", "gravity",
          "The same with another gravitational acceleration g (the Moon's, Mars's, Jupiter's).", 1,
          tuple(Call("get_flat_output_derivatives", (s, ydd, yddd), {"g": g}) for s, ydd, yddd, g in GRAVITIES),
          matches_reference(rtol=1e-8, atol=1e-10)),
-    Test("plan_flat_trajectory", "unique_plan",
+    Case("plan_flat_trajectory", "unique_plan",
          "With n_basis = 8 the boundary conditions fix the polynomials: they equal the expected ones.", 2,
          tuple(Call("plan_flat_trajectory", pair) for pair in BOUNDARY_PAIRS),
          matches_reference(rtol=1e-6, atol=1e-8)),
-    Test("plan_flat_trajectory", "boundary_states",
+    Case("plan_flat_trajectory", "boundary_states",
          "The planned flat outputs meet both boundary states (n_basis = 8 and 10).", 2,
          tuple(Call("plan_flat_trajectory", pair, {"n_basis": n}) for pair in BOUNDARY_PAIRS
                for n in (8, 10)),
          per_call(_boundary_reason)),
-    Test("plan_flat_trajectory", "least_energy",
+    Case("plan_flat_trajectory", "least_energy",
          "With n_basis = 10 and 12: n_basis coefficients, the boundary states met, and the least "
          "acceleration energy of each flat output among all such polynomials.", 3,
          tuple(Call("plan_flat_trajectory", call[:3], {"n_basis": call[3]}) for call in ENERGY_CALLS),
          per_call(_energy_reason)),
-    Test("flat_outputs_to_states_controls", "values",
+    Case("flat_outputs_to_states_controls", "values",
          "States and thrusts recovered from given flat outputs on a grid of times.", 3,
          tuple(Call("flat_outputs_to_states_controls", (*polys, TIMES)) for polys in POLYNOMIALS),
          matches_reference(rtol=1e-7, atol=1e-9)),
-    Test("flat_outputs_to_states_controls", "dynamics",
+    Case("flat_outputs_to_states_controls", "dynamics",
          "The recovered states and thrusts satisfy the quadrotor dynamics (central differences "
          "with two step sizes, residual shrinking as h^2).", 2, _fd_calls(), _dynamics_check),
-    Test("flat_outputs_to_states_controls", "end_to_end",
+    Case("flat_outputs_to_states_controls", "end_to_end",
          "Your planner and your recovery together reach the requested boundary states.", 2,
          tuple(c for s0, sf, t_f in BOUNDARY_PAIRS[1:] for c in (
              Call("plan_flat_trajectory", (s0, sf, t_f)),)) +

@@ -5,7 +5,7 @@ from solutions import free_final_time_optimal_control as ref
 
 from ...testing.checks import failure, matches_reference, per_call
 from ...testing.compare import as_array
-from ...testing.spec import Call, Score, Test
+from ...testing.spec import Call, Score, Case
 
 _rng = np.random.default_rng(221)
 POINTS = _rng.normal(scale=3.0, size=(4, 5)) + np.array([0, 0, 0, 0, 5.0])
@@ -80,29 +80,29 @@ def _final_time(outcome, i):
 
 
 TESTS = (
-    Test("free_final_time_double_integrator", "single_points",
+    Case("free_final_time_double_integrator", "single_points",
          "dz/dtau at single points z of shape (5,), for several beta.", 3,
          tuple(Call("free_final_time_double_integrator", (0.3, z), {"β": b})
                for z, (_, b) in zip(POINTS, WEIGHTS + WEIGHTS[:1])),
          matches_reference(rtol=1e-9, atol=1e-12)),
-    Test("free_final_time_double_integrator", "mesh",
+    Case("free_final_time_double_integrator", "mesh",
          "dz/dtau on a mesh, z of shape (5, m) as solve_bvp passes it (default beta too).", 3,
          (Call("free_final_time_double_integrator", (np.linspace(0, 1, 7), MESH)),
           Call("free_final_time_double_integrator", (np.linspace(0, 1, 7), MESH), {"β": 0.25})),
          matches_reference(rtol=1e-9, atol=1e-12)),
-    Test("free_final_time_double_integrator_bcs", "vanish_at_optimum",
+    Case("free_final_time_double_integrator_bcs", "vanish_at_optimum",
          "The residuals vanish at the optimal boundary values, for several alpha and beta.", 2,
          tuple(Call("free_final_time_double_integrator_bcs", _at_solution(a, b), {"α": a, "β": b})
                for a, b in WEIGHTS),
          per_call(_vanishes)),
-    Test("free_final_time_double_integrator_bcs", "detect_violations",
+    Case("free_final_time_double_integrator_bcs", "detect_violations",
          "Each of the five conditions is enforced: boundary values that break one give non-zero residuals.", 2,
          (Call("free_final_time_double_integrator_bcs", _at_solution(*WEIGHTS[1]),
                {"α": WEIGHTS[1][0], "β": WEIGHTS[1][1]}),)
          + tuple(Call("free_final_time_double_integrator_bcs", case, {"α": a, "β": b})
                  for a, b in WEIGHTS[:2] for case in _violations(a, b)),
          _detection_check),
-    Test("free_final_time_double_integrator_bcs", "solve_bvp",
+    Case("free_final_time_double_integrator_bcs", "solve_bvp",
          "solve_bvp with your dynamics and boundary conditions finds the optimal final time.", 4,
          tuple(Call("final_time", (a, b)) for a, b in WEIGHTS),
          per_call(_final_time), isolated=False, drivers=("initial_guess", "solve", "final_time")),

@@ -16,7 +16,7 @@ from solutions import unicycle_optimal_control as ref
 from ...testing.budget import OverBudget
 from ...testing.checks import failure, matches_reference, per_call
 from ...testing.compare import as_array, mismatch
-from ...testing.spec import WHOLE_CHAIN, Call, Figure, Result, Score, Test
+from ...testing.spec import WHOLE_CHAIN, Call, Figure, Result, Score, Case
 
 X0 = np.array([0.0, 0.0, np.pi / 2])
 XT = np.array([5.0, 5.0, np.pi / 2])
@@ -142,37 +142,37 @@ def _draw_solution(outcome, subplots):
 
 
 TESTS = (
-    Test("unicycle_dynamics", "values", "dx/dt = (v cos theta, v sin theta, omega) at random states and controls.",
+    Case("unicycle_dynamics", "values", "dx/dt = (v cos theta, v sin theta, omega) at random states and controls.",
          2, tuple(Call("unicycle_dynamics", (x, u)) for x, u in zip(STATES, CONTROLS)),
          matches_reference(**POINTWISE)),
-    Test("hamiltonian", "values", "H(x, p, u) at random states, costates and controls.", 2,
+    Case("hamiltonian", "values", "H(x, p, u) at random states, costates and controls.", 2,
          tuple(Call("hamiltonian", (x, p, u)) for x, p, u in zip(STATES, COSTATES, CONTROLS)),
          matches_reference(**POINTWISE)),
-    Test("optimal_control", "values", "u*(x, p), the minimiser of H, at random states and costates.", 3,
+    Case("optimal_control", "values", "u*(x, p), the minimiser of H, at random states and costates.", 3,
          tuple(Call("optimal_control", (x, p)) for x, p in zip(STATES, COSTATES)),
          matches_reference(**POINTWISE)),
-    Test("noc_ode", "values", "(dx/dt, dp/dt) of the necessary conditions at random (x, p).", 4,
+    Case("noc_ode", "values", "(dx/dt, dp/dt) of the necessary conditions at random (x, p).", 4,
          tuple(Call("noc_ode", ((x, p), 0.5)) for x, p in zip(STATES, COSTATES)),
          matches_reference(**POINTWISE)),
-    Test("noc_trajectories", "values",
+    Case("noc_trajectories", "values",
          "ts, xs, us, ps from integrating the necessary conditions (default N and N = 50).", 4,
          tuple(Call("noc_trajectories", args) for args in TRAJECTORY_INPUTS)
          + (Call("noc_trajectories", TRAJECTORY_INPUTS[1], {"N": 50}),),
          matches_reference(**INTEGRATED), timeout=60),
-    Test("boundary_residual", "values",
+    Case("boundary_residual", "values",
          "The four terminal conditions (x(T) - xT and H(T)) at several (p0, T); signs may differ.", 4,
          tuple(Call("boundary_residual", (p0, T, X0, XT)) for p0, T in SHOTS),
          per_call(_residual_up_to_signs), timeout=60),
-    Test("newton_step", "values", "One Newton step on the boundary residual from several (p0, T).", 4,
+    Case("newton_step", "values", "One Newton step on the boundary residual from several (p0, T).", 4,
          tuple(Call("newton_step", (p0, T, X0, XT)) for p0, T in SHOTS),
          matches_reference(**INTEGRATED), timeout=90,
          # With the reference's boundary_residual (odeint: reverse mode only) jax.jacfwd fails: then
          # the step is checked against the student's own residual and its Jacobian.
-         alone=Test("newton_step", "values", "One Newton step on your own boundary residual from several (p0, T).",
+         alone=Case("newton_step", "values", "One Newton step on your own boundary residual from several (p0, T).",
                     4, tuple(Call(f, (p0, T, X0, XT)) for p0, T in SHOTS for f in ("newton_step", "newton_system")),
                     per_call(_newton_step_on_own_residual, calls=range(0, 2 * len(SHOTS), 2)), timeout=90,
                     drivers=("newton_system",))),
-    Test(WHOLE_CHAIN, "single_shooting",
+    Case(WHOLE_CHAIN, "single_shooting",
          "Your whole chain: single_shooting's Newton loop from the notebook's guess reaches a (p0, T) within "
          f"{ref.EXTREMAL_DISTANCE:g} of a true extremal (the grader's accurate Newton steps from it converge "
          "there), and your noc_trajectories from it ends at x(T) = xT.", 7,

@@ -22,7 +22,7 @@ from solutions import zermelos_problem as ref
 
 from ...testing.checks import failure
 from ...testing.compare import as_array
-from ...testing.spec import Call, Figure, Score, Test
+from ...testing.spec import Call, Figure, Score, Case
 
 SETTINGS = [(10.0, 20, 1.0), (10.0, 20, 0.75), (10.0, 16, 1.0)]
 FEASIBLE = 1e-5      # violation of the dynamics and boundary conditions allowed
@@ -117,7 +117,7 @@ def _solver_test(function, name, what, points, settings, trajectory, warms=None)
                   for setting, (kwargs, _) in zip(settings, warms))
     check = _check_all(trajectory)
     starts = [start for _, start in warms]
-    return Test(function, name, what, points, calls,
+    return Case(function, name, what, points, calls,
                 lambda outcome: check(_with_settings(outcome, settings, starts)), timeout=90)
 
 
