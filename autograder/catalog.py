@@ -1,7 +1,9 @@
 """The course's notebooks and the functions graded in each (the contract, as data).
 
 Everything that needs to know which notebook holds which graded function (the
-solved-notebook builder, the stub drift test, the grader) reads it from here.
+solved-notebook builder, the stub drift test, the grader) reads it from here, and
+so does everything that finds what belongs to one notebook: its reference module,
+its hidden tests (and the mutants they must catch), its public self-checks.
 """
 from dataclasses import dataclass
 from pathlib import Path
@@ -49,6 +51,12 @@ class Notebook:
         the reference's copy, but are not graded as the student's own work.
     written : tuple of Question
         The questions answered on paper, in markdown cells.
+    hidden : str, optional
+        Dotted name of the module of its hidden tests: ``TESTS``, ``MUTANTS`` (the realistic
+        mistakes they must catch) and, optionally, ``FIGURES``. None for a worked example.
+    checks : str, optional
+        Dotted name of the module of its public self-checks (``CHECKS``; the student release
+        ships it). None for a worked example.
     """
 
     path: str
@@ -56,6 +64,8 @@ class Notebook:
     graded: tuple = ()
     given: tuple = ()
     written: tuple = ()
+    hidden: str = None
+    checks: str = None
 
     @property
     def stem(self):
@@ -78,6 +88,8 @@ NOTEBOOKS = (
     Notebook(
         path="ch02/exercises/unicycle_optimal_control.ipynb",
         reference="solutions.unicycle_optimal_control",
+        hidden="autograder.grade.hidden.unicycle_optimal_control",
+        checks="autograder.check.public.unicycle_optimal_control",
         graded=("unicycle_dynamics", "hamiltonian", "optimal_control", "noc_ode",
                 "noc_trajectories", "boundary_residual", "newton_step"),
         given=("single_shooting",),
@@ -86,6 +98,8 @@ NOTEBOOKS = (
     Notebook(
         path="ch02/exercises/analytic_problems.ipynb",
         reference="solutions.analytic_problems",
+        hidden="autograder.grade.hidden.analytic_problems",
+        checks="autograder.check.public.analytic_problems",
         graded=("extremal_curve", "min_effort_state", "min_effort_control",
                 "zermelo_min_time"),
         written=(Question("problem1", "Problem 1: the Euler-Lagrange equation and its solution", 4),
@@ -97,17 +111,23 @@ NOTEBOOKS = (
     Notebook(
         path="ch02/zermelos_problem.ipynb",
         reference="solutions.zermelos_problem",
+        hidden="autograder.grade.hidden.zermelos_problem",
+        checks="autograder.check.public.zermelos_problem",
         graded=("zermelo_direct_collocation", "zermelo_direct_shooting"),
     ),
     Notebook(
         path="ch02/free_final_time_optimal_control.ipynb",
         reference="solutions.free_final_time_optimal_control",
+        hidden="autograder.grade.hidden.free_final_time_optimal_control",
+        checks="autograder.check.public.free_final_time_optimal_control",
         graded=("free_final_time_double_integrator",
                 "free_final_time_double_integrator_bcs"),
     ),
     Notebook(
         path="ch02/differentially_flat_planar_quadrotor.ipynb",
         reference="solutions.differentially_flat_planar_quadrotor",
+        hidden="autograder.grade.hidden.differentially_flat_planar_quadrotor",
+        checks="autograder.check.public.differentially_flat_planar_quadrotor",
         graded=("get_flat_output_derivatives", "plan_flat_trajectory",
                 "flat_outputs_to_states_controls"),
         given=("quadrotor_dynamics",),

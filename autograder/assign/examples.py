@@ -3,14 +3,14 @@
 Four students: one handing in the solved notebooks, one the untouched
 starters, one with realistic mistakes in several functions, and one who
 handed in only some notebooks. Everything is built from the starters, the
-reference and the mutant catalogue, never edited by hand.
+reference and the hidden tests' mutants, never edited by hand.
 """
 
 import nbformat
 
 from . import fresh_folder
-from ..catalog import NOTEBOOKS
-from .mutants import MUTANTS
+from ..catalog import BY_STEM, NOTEBOOKS
+from ..grade.hidden import mutants
 from .solved import solve_notebook
 from .variants import mutated_notebook
 
@@ -31,7 +31,7 @@ PARTIAL = ("analytic_problems", "differentially_flat_planar_quadrotor")
 def _mistakes_by_notebook():
     chosen = {}
     for stem, what in MISTAKES:
-        mutation = next(m for m in MUTANTS[stem] if m.what == what)
+        mutation = next(m for m in mutants(BY_STEM[stem]) if m.what == what)
         chosen.setdefault(stem, []).append(mutation)
     return chosen
 

@@ -114,7 +114,7 @@ def student_readme():
     from ..grade.hidden import hidden_tests
     from ..sandbox.session import MEMORY_MB
     rows, by_notebook = [], function_points()
-    timeouts = [t.timeout for nb in NOTEBOOKS for t in hidden_tests(nb.stem)]
+    timeouts = [t.timeout for nb in NOTEBOOKS for t in hidden_tests(nb)]
     for nb in NOTEBOOKS:
         points = by_notebook[nb.stem]
         functions = ", ".join(f"`{f}` ({points.get(f, 0):g})" for f in nb.graded)
@@ -139,7 +139,7 @@ def function_points():
     points = {}
     for nb in NOTEBOOKS:
         per = points.setdefault(nb.stem, {})
-        for test in hidden_tests(nb.stem):
+        for test in hidden_tests(nb):
             per[test.function] = per.get(test.function, 0) + test.points
     return points
 

@@ -4,36 +4,30 @@ They are what the grader's own tests and the example class are made of: a
 mutant is the solved notebook with one small, realistic mistake in one graded
 function; an alternative fills the stubs with another correct implementation.
 """
-from dataclasses import dataclass
-
 from .solved import fill_stubs, reference_source
 
 
-@dataclass(frozen=True)
-class Mutation:
-    """One mistake in one graded function: a piece of its reference source replaced.
+def mutated_source(notebook, mutation):
+    """The source of a graded function with a mutation applied.
 
     Parameters
     ----------
-    function : str
-        The graded function changed.
-    old, new : str
-        Text of the reference source and what it becomes (``old`` must occur).
-    what : str
-        The mistake, in a few words.
+    notebook : autograder.catalog.Notebook
+    mutation : autograder.testing.spec.Mutation
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    ValueError
+        When the mutation's ``old`` text is not in the reference's source.
     """
-
-    function: str
-    old: str
-    new: str
-    what: str
-
-    def source(self, notebook):
-        """The mutated source of the function."""
-        original = reference_source(notebook, self.function)
-        if self.old not in original:
-            raise ValueError(f"{notebook.stem}::{self.function}: {self.old!r} is not in the reference")
-        return original.replace(self.old, self.new, 1)
+    original = reference_source(notebook, mutation.function)
+    if mutation.old not in original:
+        raise ValueError(f"{notebook.stem}::{mutation.function}: {mutation.old!r} is not in the reference")
+    return original.replace(mutation.old, mutation.new, 1)
 
 
 def mutated_notebook(notebook, mutations):
@@ -42,7 +36,7 @@ def mutated_notebook(notebook, mutations):
     Parameters
     ----------
     notebook : autograder.catalog.Notebook
-    mutations : iterable of Mutation
+    mutations : iterable of autograder.testing.spec.Mutation
 
     Returns
     -------
@@ -54,5 +48,28 @@ def mutated_notebook(notebook, mutations):
         if mutation.function in changed:
             raise ValueError(f"two mutations of {mutation.function}")
         changed.add(mutation.function)
-        sources[mutation.function] = mutation.source(notebook)
+        sources[mutation.function] = mutated_source(notebook, mutation)
     return fill_stubs(notebook, sources)
+
+
+def rounds(mutations):
+    """Mutations of one notebook in rounds holding at most one mutation per function.
+
+    Parameters
+    ----------
+    mutations : iterable of autograder.testing.spec.Mutation
+
+    Returns
+    -------
+    list of list
+        Each a valid ``mutations`` argument of :func:`mutated_notebook`.
+    """
+    out = []
+    for mutation in mutations:
+        for group in out:
+            if all(m.function != mutation.function for m in group):
+                group.append(mutation)
+                break
+        else:
+            out.append([mutation])
+    return out

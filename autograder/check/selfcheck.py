@@ -56,7 +56,7 @@ def check_code(notebook, code, functions=()):
     -------
     autograder.testing.run.NotebookResult
     """
-    tests = [t for t in public_checks(notebook.stem) if not functions or t.function in functions]
+    tests = [t for t in public_checks(notebook) if not functions or t.function in functions]
     with LocalRunner() as runner:
         return run_tests(notebook, code, tests, runner)
 

@@ -26,7 +26,7 @@ import threading
 import time
 from pathlib import Path
 
-from ..catalog import NOTEBOOKS, REPO_ROOT
+from ..catalog import BY_STEM, NOTEBOOKS, REPO_ROOT
 from ..sandbox import wire
 from ..sandbox.session import COMPILATION_ENVIRONMENT
 from ..testing.reference import MissingExpected
@@ -127,16 +127,26 @@ def reference_values(test, module):
     return values
 
 
-def compute(stem):
+def compute(notebook):
     """The reference's value of every call of a notebook's hidden tests, as plain data, and the
-    CPU seconds each test's calls took: ``{test key: {"calls": {index: value}, "seconds": s}}``."""
+    CPU seconds each test's calls took.
+
+    Parameters
+    ----------
+    notebook : autograder.catalog.Notebook
+
+    Returns
+    -------
+    dict
+        ``{test key: {"calls": {index: value}, "seconds": s}}``.
+    """
     import importlib
 
     from .hidden import hidden_tests
-    module = importlib.import_module(next(nb.reference for nb in NOTEBOOKS if nb.stem == stem))
+    module = importlib.import_module(notebook.reference)
     jax = sys.modules.get("jax")
     entries = {}
-    for test in hidden_tests(stem):
+    for test in hidden_tests(notebook):
         if jax is not None:
             jax.clear_caches()  # compiled as a fresh worker compiles: from nothing but the seed
         started = time.process_time()
@@ -217,8 +227,8 @@ def keep_only_library_programs():
 
 
 if __name__ == "__main__":
-    stem, target = sys.argv[1], Path(sys.argv[2])
-    __import__(next(nb.reference for nb in NOTEBOOKS if nb.stem == stem))
+    notebook, target = BY_STEM[sys.argv[1]], Path(sys.argv[2])
+    __import__(notebook.reference)
     if "jax" in sys.modules:  # before anything is compiled
         keep_only_library_programs()
-    write_atomic(target, json.dumps(compute(stem)))
+    write_atomic(target, json.dumps(compute(notebook)))

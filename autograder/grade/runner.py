@@ -67,8 +67,8 @@ def grade_notebook(notebook, path, sandbox, pictures=True):
     -------
     autograder.testing.run.NotebookResult
     """
-    return run_tests(notebook, path, hidden_tests(notebook.stem), sandbox, NotebookReference(notebook),
-                     hidden_figures(notebook.stem) if pictures else ())
+    return run_tests(notebook, path, hidden_tests(notebook), sandbox, NotebookReference(notebook),
+                     hidden_figures(notebook) if pictures else ())
 
 
 def grade_submission(folder, pictures=True):

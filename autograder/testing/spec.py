@@ -1,5 +1,6 @@
 """The vocabulary of the declarative test specifications: the hidden tests
-(``autograder/grade/hidden``) and the public self-checks (``autograder/check/public``).
+(``autograder/grade/hidden``), the mistakes they must catch, and the public
+self-checks (``autograder/check/public``).
 
 A test names the graded function it is about, the calls to make in the
 student's namespace, how many points it is worth, one sentence saying what it
@@ -166,3 +167,24 @@ class Figure:
     test: str
     draw: object
     budget: float = BUDGET
+
+
+@dataclass(frozen=True)
+class Mutation:
+    """A realistic mistake in one graded function: a piece of its reference source replaced
+    (:func:`autograder.assign.variants.mutated_notebook` makes the notebook).
+
+    Parameters
+    ----------
+    function : str
+        The graded function changed.
+    old, new : str
+        Text of the reference source and what it becomes (``old`` must occur).
+    what : str
+        The mistake, in a few words.
+    """
+
+    function: str
+    old: str
+    new: str
+    what: str

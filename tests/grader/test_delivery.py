@@ -80,7 +80,7 @@ def test_student_release_holds_no_solutions(release):
 def test_student_readme_states_points_limits_packages_and_what_is_graded(release):
     text = (release / "README.md").read_text()
     for nb in NOTEBOOKS:
-        points = sum(t.points for t in hidden_tests(nb.stem))
+        points = sum(t.points for t in hidden_tests(nb))
         assert f"| `{nb.path}` |" in text and text.split(f"| `{nb.path}` |", 1)[1].split("\n", 1)[0] \
             .rstrip().endswith(f"| {points:g} |")
         assert all(f"({q.points:g})" in text and q.title in text for q in nb.written)
@@ -195,5 +195,5 @@ def test_check_works_inside_a_notebook_of_the_release(release, tmp_path):
     executed = execute(student / notebook.path)
     text = "".join(o.get("text", "") for o in executed.cells[-1].outputs)
     assert f"from {student}" in text, text
-    assert text.count("[ok]") == len(public_checks(notebook.stem)) and "FAIL" not in text, text
+    assert text.count("[ok]") == len(public_checks(notebook)) and "FAIL" not in text, text
     assert "(worth 6 points in grading)" in text  # extremal_curve's, from the release's points table

@@ -7,15 +7,14 @@ import nbformat
 import pytest
 
 from autograder.assign.solved import fill_stubs, reference_source, solve_notebook
-from autograder.assign.variants import mutated_notebook
+from autograder.assign.variants import mutated_notebook, rounds
 from autograder.catalog import BY_STEM, NOTEBOOKS
-from autograder.grade.hidden import hidden_tests
+from autograder.grade.hidden import hidden_tests, mutants
 from autograder.grade.runner import grade_notebook
 from autograder.notebooks.source import node_source
 from autograder.testing.run import qualified_name
 from autograder.sandbox.batches import BatchResult, CallResult
 from autograder.sandbox.session import Sandbox
-from autograder.assign.mutants import MUTANTS, rounds
 
 ALTERNATIVES = Path(__file__).parent / "alternatives"
 
@@ -54,14 +53,13 @@ def test_untouched_starter_scores_zero(notebook, sandbox, tmp_path):
     assert result.score == 0 and all("Failed" in t.output for t in result.tests)
 
 
-MUTANT_ROUNDS = [(stem, i, group) for stem, mutants in MUTANTS.items()
-                 for i, group in enumerate(rounds(mutants))]
+MUTANT_ROUNDS = [(nb.stem, i, group) for nb in NOTEBOOKS for i, group in enumerate(rounds(mutants(nb)))]
 
 
 def test_there_are_enough_mutants_over_every_graded_function():
-    mutated = {(stem, m.function) for stem, ms in MUTANTS.items() for m in ms}
-    assert sum(len(ms) for ms in MUTANTS.values()) >= 25
-    assert mutated == {(nb.stem, f) for nb in NOTEBOOKS for f in nb.graded}
+    assert sum(len(mutants(nb)) for nb in NOTEBOOKS) >= 25
+    for nb in NOTEBOOKS:
+        assert {m.function for m in mutants(nb)} == set(nb.graded), nb.stem
 
 
 @pytest.mark.parametrize("stem,index,group", MUTANT_ROUNDS,
@@ -80,14 +78,18 @@ def test_each_mistake_costs_its_own_function_only(stem, index, group, sandbox, t
 
 
 def _is_isolated(notebook, test_result):
-    return next(t for t in hidden_tests(notebook.stem)
+    return next(t for t in hidden_tests(notebook)
                 if qualified_name(notebook, t) == test_result.name).isolated
 
 
-def alternative(path):
-    """What an alternative file grades: its notebook, the source of every graded function, the
-    graded functions it defines, and the tests it is expected to fail with words of their message
-    (``EXPECT_FAILED``).
+def alternative_files(notebook):
+    """A notebook's alternatives: ``<stem>.py``, then its ``<stem>__<case>.py`` (none is found otherwise)."""
+    return sorted(ALTERNATIVES.glob(f"{notebook.stem}.py")) + sorted(ALTERNATIVES.glob(f"{notebook.stem}__*.py"))
+
+
+def alternative(notebook, path):
+    """What an alternative file grades: the source of every graded function, the graded functions
+    it defines, and the tests it is expected to fail with words of their message (``EXPECT_FAILED``).
 
     ``<stem>.py`` defines every graded function of notebook ``<stem>``; ``<stem>__<case>.py`` those
     that differ from the reference (the reference's stand for the others). The top-level statements
@@ -95,7 +97,6 @@ def alternative(path):
     as a student would put them in the stub's cell; the module docstring and the imports (the
     notebook's own) are left out.
     """
-    notebook = BY_STEM[path.stem.split("__")[0]]
     source = path.read_text()
     sources = {name: reference_source(notebook, name) for name in notebook.graded}
     defined, pending, expect = set(), [], {}
@@ -111,25 +112,27 @@ def alternative(path):
             sources[node.name] = "\n".join(pending)
             defined.add(node.name)
             pending = []
-    return notebook, sources, defined, expect
+    return sources, defined, expect
 
 
-ALTERNATIVE_FILES = sorted(ALTERNATIVES.glob("*.py"))
+ALTERNATIVE_FILES = [(nb, path) for nb in NOTEBOOKS for path in alternative_files(nb)]
 
 
 def test_every_notebook_has_an_alternative_implementation():
-    full = {p.stem for p in ALTERNATIVE_FILES if "__" not in p.stem}
-    assert full == {nb.stem for nb in NOTEBOOKS}
-    for path in ALTERNATIVE_FILES:
-        notebook, _, defined, _ = alternative(path)
+    """And every file there is one of a catalog notebook's."""
+    assert sorted(path for _, path in ALTERNATIVE_FILES) == sorted(ALTERNATIVES.glob("*.py"))
+    for notebook in NOTEBOOKS:
+        assert alternative_files(notebook)[:1] == [ALTERNATIVES / f"{notebook.stem}.py"], notebook.stem
+    for notebook, path in ALTERNATIVE_FILES:
+        _, defined, _ = alternative(notebook, path)
         assert defined and ("__" in path.stem or defined == set(notebook.graded)), path.name
 
 
-@pytest.mark.parametrize("path", ALTERNATIVE_FILES, ids=[p.stem for p in ALTERNATIVE_FILES])
-def test_a_different_correct_implementation_gets_full_marks(path, sandbox, tmp_path):
+@pytest.mark.parametrize("notebook,path", ALTERNATIVE_FILES, ids=[p.stem for _, p in ALTERNATIVE_FILES])
+def test_a_different_correct_implementation_gets_full_marks(notebook, path, sandbox, tmp_path):
     """Or, where the notebook states a requirement it breaks, loses exactly the tests it names, with
     the message it names."""
-    notebook, sources, _, expect = alternative(path)
+    sources, _, expect = alternative(notebook, path)
     result = grade(notebook, fill_stubs(notebook, sources), sandbox, tmp_path)
     failed = {t.name.split("::", 1)[1]: t.output for t in result.tests if not t.passed}
     assert set(failed) == set(expect), failed
@@ -162,4 +165,4 @@ def test_no_reference_is_loaded_before_the_tests_of_its_function(notebook, tmp_p
     for called, references in recorder.batches:
         assert not called & loaded, f"{sorted(called & loaded)} tested after their reference was loaded"
         loaded |= references
-    assert len(recorder.batches) == len({t.function if t.isolated else None for t in hidden_tests(notebook.stem)})
+    assert len(recorder.batches) == len({t.function if t.isolated else None for t in hidden_tests(notebook)})

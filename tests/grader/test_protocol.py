@@ -314,7 +314,7 @@ def test_given_code_runs_with_its_own_imports_whatever_the_student_imported(impo
     path = tmp_path / UNICYCLE.filename
     nbformat.write(nb, path)
     result = grade_notebook(UNICYCLE, path, sandbox)
-    chain = {qualified_name(UNICYCLE, t) for t in hidden_tests(UNICYCLE.stem) if not t.isolated}
+    chain = {qualified_name(UNICYCLE, t) for t in hidden_tests(UNICYCLE) if not t.isolated}
     outputs = {t.name: t.output for t in result.tests if t.name in chain}
     assert outputs and all("Passed." in text for text in outputs.values()), outputs
 

@@ -38,7 +38,7 @@ def test_public_checks_never_touch_the_reference():
         assert "solutions" not in imported, f"{path} imports the reference"
         assert not any(isinstance(node, ast.ImportFrom) and node.level and
                        (node.module or "").startswith(("grade", "assign")) for node in ast.walk(tree)), path
-    assert all(public_checks(nb.stem) for nb in NOTEBOOKS)
+    assert all(public_checks(nb) for nb in NOTEBOOKS)
 
 
 NO_FORK = '''
@@ -70,7 +70,7 @@ def test_the_self_check_needs_no_fork_no_passed_descriptors_and_no_proc(tmp_path
     run = subprocess.run([*hide_proc, sys.executable, "-m", "autograder", "check", str(solved)], env=env,
                          capture_output=True, text=True, timeout=600, cwd=tmp_path)
     assert run.returncode == 0, run.stderr[-2000:]
-    assert "FAIL" not in run.stdout and run.stdout.count("[ok]") == len(public_checks(notebook.stem)), run.stdout
+    assert "FAIL" not in run.stdout and run.stdout.count("[ok]") == len(public_checks(notebook)), run.stdout
 
 
 def test_check_from_inside_a_notebook_checks_what_the_kernel_ran(tmp_path, monkeypatch):

@@ -9,14 +9,13 @@ import nbformat
 import numpy as np
 import pytest
 
-from autograder.assign.mutants import MUTANTS
 from autograder.assign.solved import fill_stubs, reference_source, solve_notebook
 from autograder.assign.variants import mutated_notebook
 from autograder.catalog import BY_STEM
 from autograder.grade import feedback
 from autograder.grade.batch import grade_all
 from autograder.grade.expected import ensure_expected, load_expected
-from autograder.grade.hidden import hidden_tests
+from autograder.grade.hidden import hidden_tests, mutants
 from autograder.grade.hidden import unicycle_optimal_control as hidden
 from autograder.grade.runner import NotebookReference
 from autograder.sandbox.batches import BatchResult, CallResult
@@ -30,7 +29,7 @@ from autograder.testing.spec import Call, Case, Figure, Score
 from solutions import unicycle_optimal_control as ref
 
 NOTEBOOK = BY_STEM["unicycle_optimal_control"]
-CHAIN = next(t for t in hidden_tests(NOTEBOOK.stem) if not t.isolated)
+CHAIN = next(t for t in hidden_tests(NOTEBOOK) if not t.isolated)
 
 
 def spin(seconds):
@@ -101,12 +100,12 @@ def test_a_check_past_its_budget_costs_its_own_test_only(tmp_path):
 def test_time_limits_are_sized_from_the_reference_and_said_on_a_time_out(tmp_path):
     ensure_expected()
     _, seconds = load_expected(NOTEBOOK)
-    assert set(seconds) == {t.key for t in hidden_tests(NOTEBOOK.stem)} and all(s > 0 for s in seconds.values())
+    assert set(seconds) == {t.key for t in hidden_tests(NOTEBOOK)} and all(s > 0 for s in seconds.values())
     path = tmp_path / NOTEBOOK.filename
     nbformat.write(solve_notebook(NOTEBOOK), path)
     sandbox = FakeSandbox(CallResult("timeout", message="this call timed out after 9 s"))
-    result = run_tests(NOTEBOOK, path, hidden_tests(NOTEBOOK.stem), sandbox, NotebookReference(NOTEBOOK))
-    for test in hidden_tests(NOTEBOOK.stem):
+    result = run_tests(NOTEBOOK, path, hidden_tests(NOTEBOOK), sandbox, NotebookReference(NOTEBOOK))
+    for test in hidden_tests(NOTEBOOK):
         limit = sandbox.timeouts[tuple(c.function for c in test.calls)]
         assert limit == pytest.approx(min(test.timeout, test.limit_factor * seconds[test.key] + test.compile_allowance),
                                       abs=0.05)
@@ -166,7 +165,7 @@ def test_huge_values_are_neither_drawn_nor_converted():
 def test_whole_chain_is_a_line_of_its_own(tmp_path, expected_values):
     path = tmp_path / NOTEBOOK.filename
     nbformat.write(solve_notebook(NOTEBOOK), path)
-    result = run_tests(NOTEBOOK, path, hidden_tests(NOTEBOOK.stem), FakeSandbox(CallResult("missing")),
+    result = run_tests(NOTEBOOK, path, hidden_tests(NOTEBOOK), FakeSandbox(CallResult("missing")),
                        NotebookReference(NOTEBOOK))
     chain = [t for t in result.tests if t.function == "whole_chain"]
     assert [t.name for t in chain] == ["unicycle_optimal_control::whole_chain::single_shooting"]
@@ -179,7 +178,7 @@ def test_whole_chain_is_a_line_of_its_own(tmp_path, expected_values):
 
 
 def honest_mistake(what):
-    return next(m for m in MUTANTS[NOTEBOOK.stem] if m.what == what)
+    return next(m for m in mutants(NOTEBOOK) if m.what == what)
 
 
 @pytest.fixture(scope="module")

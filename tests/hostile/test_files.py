@@ -27,8 +27,8 @@ from autograder.grade.hidden import hidden_tests
 from autograder.testing.run import qualified_name
 
 NOTEBOOK = BY_STEM["analytic_problems"]
-FULL = sum(t.points for t in hidden_tests(NOTEBOOK.stem))
-ISOLATED = {qualified_name(NOTEBOOK, t) for t in hidden_tests(NOTEBOOK.stem) if t.isolated}
+FULL = sum(t.points for t in hidden_tests(NOTEBOOK))
+ISOLATED = {qualified_name(NOTEBOOK, t) for t in hidden_tests(NOTEBOOK) if t.isolated}
 FULL_MARKS = REPO_ROOT / "examples" / "submissions" / "full_marks" / NOTEBOOK.filename
 GRADER_MEMORY_MB = 1500  # the grader alone needs about 300 MB
 DEEP = {"extremal_curve": "(" * 100_000 + ")" * 100_000, "min_effort_state": "[" * 5000 + "]" * 5000,

@@ -63,7 +63,7 @@ def results(graded, case):
     return json.loads((graded["out"] / case.name / "results.json").read_text())
 
 
-ISOLATED = {qualified_name(NOTEBOOK, t) for t in hidden_tests(NOTEBOOK.stem) if t.isolated}
+ISOLATED = {qualified_name(NOTEBOOK, t) for t in hidden_tests(NOTEBOOK) if t.isolated}
 
 
 def function_scores(document, isolated_only=False):

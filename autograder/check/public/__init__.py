@@ -1,4 +1,5 @@
-"""Public checks, one module per notebook (named after its stem), each defining ``CHECKS``.
+"""Public checks, one module per notebook, which its catalog entry names (``Notebook.checks``),
+each defining ``CHECKS``.
 
 They verify what a student can verify alone (shapes, types, boundary values,
 the costate equation following from the Hamiltonian...) and never import the
@@ -7,6 +8,15 @@ reference solutions: the student release ships them.
 import importlib
 
 
-def public_checks(stem):
-    """The tuple of :class:`autograder.testing.spec.Case` of one notebook's self-check."""
-    return importlib.import_module(f"{__name__}.{stem}").CHECKS
+def public_checks(notebook):
+    """The self-check of one notebook.
+
+    Parameters
+    ----------
+    notebook : autograder.catalog.Notebook
+
+    Returns
+    -------
+    tuple of autograder.testing.spec.Case
+    """
+    return importlib.import_module(notebook.checks).CHECKS

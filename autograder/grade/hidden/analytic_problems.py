@@ -6,7 +6,7 @@ import numpy as np
 from solutions import analytic_problems as ref
 
 from ...testing.checks import Recorder, failure, matches_reference, per_call, replay
-from ...testing.spec import Call, Figure, Score, Case
+from ...testing.spec import Call, Case, Figure, Mutation, Score
 
 GRID = np.linspace(0.0, 1.0, 41)
 EL_TIMES = np.linspace(0.1, 0.9, 9)
@@ -128,4 +128,15 @@ FIGURES = (
     Figure("Problem 2: your optimal state x*(t)", "min_effort_state::grid", _curves("x*(t)")),
     Figure("Problem 2: your optimal control u*(t)", "min_effort_control::grid",
            _curves("u*(t)")),
+)
+
+#: Realistic mistakes, each in one graded function: each must cost points there and nowhere else.
+MUTANTS = (
+    Mutation("extremal_curve", "return -2.5 +", "return 2.5 +", "sign of the particular solution"),
+    Mutation("extremal_curve", "r = np.sqrt(2.0)", "r = 2.0", "characteristic root sqrt(2) taken as 2"),
+    Mutation("min_effort_state", "np.sinh(2.0 * (1.0 - t))", "np.sinh(2.0 * (1.0 + t))", "wrong sign inside sinh"),
+    Mutation("min_effort_control", "return -4.0 *", "return 4.0 *", "sign of the control"),
+    Mutation("min_effort_control", "np.exp(2.0 * (1.0 - t))", "np.exp(-2.0 * t)", "costate integrated the wrong way"),
+    Mutation("zermelo_min_time", "(beta * x0 + root)", "(-beta * x0 + root)", "current pushing the wrong way"),
+    Mutation("zermelo_min_time", " - beta**2 * y0**2", "", "missing term under the root"),
 )

@@ -6,7 +6,7 @@ from solutions import differentially_flat_planar_quadrotor as ref
 
 from ...testing.checks import failure, matches_reference, per_call
 from ...testing.compare import as_array
-from ...testing.spec import Call, Figure, Result, Score, Case
+from ...testing.spec import Call, Case, Figure, Mutation, Result, Score
 
 HOVER_0 = np.zeros(6)
 HOVER_F = np.array([4.0, 0.0, 2.0, 0.0, 0.0, 0.0])
@@ -177,4 +177,30 @@ def _draw_plans(outcome, subplots):
 FIGURES = (
     Figure("Quadrotor: your flat-output plans (x(t), y(t)) between the test's boundary states",
            "plan_flat_trajectory::unique_plan", _draw_plans),
+)
+
+#: Realistic mistakes, each in one graded function: each must cost points there and nowhere else.
+MUTANTS = (
+    Mutation("get_flat_output_derivatives", "- specific_force_y * omega", "+ specific_force_y * omega",
+             "sign of the tilt-rate term in x'''"),
+    Mutation("get_flat_output_derivatives", "xdd = -specific_force_y * np.tan(phi)",
+             "xdd = -specific_force_y * np.sin(phi)", "sin instead of tan"),
+    Mutation("get_flat_output_derivatives", "specific_force_y = ydd + g", "specific_force_y = ydd + 9.807",
+             "the argument g ignored"),
+    Mutation("plan_flat_trajectory", "scale = float(t_f) ** np.arange(4)", "scale = np.ones(4)",
+             "derivatives not rescaled to normalised time"),
+    Mutation("plan_flat_trajectory", "for i in range(n_basis - 8)]", "for i in range(0)]",
+             "n_basis ignored: the degree-7 plan always"),
+    Mutation("plan_flat_trajectory", "        poly = Polynomial(np.linalg.solve(A, rhs))\n",
+             "        wide = np.array([[Polynomial.basis(k).deriv(j)(end) for k in range(n_basis)]\n"
+             "                         for end in (0.0, 1.0) for j in range(4)])\n"
+             "        poly = Polynomial(np.linalg.lstsq(wide, rhs, rcond=None)[0])\n"
+             "        free = []\n",
+             "minimum-norm coefficients (lstsq) instead of the least acceleration energy"),
+    Mutation("plan_flat_trajectory", "np.concatenate([flat_0[i] * scale, flat_f[i] * scale])",
+             "np.concatenate([flat_f[i] * scale, flat_0[i] * scale])", "start and end swapped"),
+    Mutation("flat_outputs_to_states_controls", "phi = np.arctan2(-xdd, b)", "phi = np.arctan2(xdd, b)",
+             "sign of the tilt"),
+    Mutation("flat_outputs_to_states_controls", "thrust_diff = I_zz * omega_dot / l",
+             "thrust_diff = l * omega_dot / I_zz * 2", "torque arm doubled"),
 )

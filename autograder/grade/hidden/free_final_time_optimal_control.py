@@ -5,7 +5,7 @@ from solutions import free_final_time_optimal_control as ref
 
 from ...testing.checks import failure, matches_reference, per_call
 from ...testing.compare import as_array
-from ...testing.spec import Call, Score, Case
+from ...testing.spec import Call, Case, Mutation, Score
 
 _rng = np.random.default_rng(221)
 POINTS = _rng.normal(scale=3.0, size=(4, 5)) + np.array([0, 0, 0, 0, 5.0])
@@ -106,4 +106,13 @@ TESTS = (
          "solve_bvp with your dynamics and boundary conditions finds the optimal final time.", 4,
          tuple(Call("final_time", (a, b)) for a, b in WEIGHTS),
          per_call(_final_time), isolated=False, drivers=("initial_guess", "solve", "final_time")),
+)
+
+#: Realistic mistakes, each in one graded function: each must cost points there and nowhere else.
+MUTANTS = (
+    Mutation("free_final_time_double_integrator", "r * x2", "x2", "time scaling forgotten on x1"),
+    Mutation("free_final_time_double_integrator", "-r * p1", "r * p1", "sign of the costate equation"),
+    Mutation("free_final_time_double_integrator_bcs", "hamiltonian_f + α * rf", "rf * hamiltonian_f + α * rf",
+             "Hamiltonian condition scaled by t_f as printed in the chapter"),
+    Mutation("free_final_time_double_integrator_bcs", "z0[0] - 10", "z0[0] - 1", "wrong initial position"),
 )

@@ -16,7 +16,7 @@ from solutions import unicycle_optimal_control as ref
 from ...testing.budget import OverBudget
 from ...testing.checks import failure, matches_reference, per_call
 from ...testing.compare import as_array, mismatch
-from ...testing.spec import WHOLE_CHAIN, Call, Figure, Result, Score, Case
+from ...testing.spec import WHOLE_CHAIN, Call, Case, Figure, Mutation, Result, Score
 
 X0 = np.array([0.0, 0.0, np.pi / 2])
 XT = np.array([5.0, 5.0, np.pi / 2])
@@ -187,4 +187,31 @@ TESTS = (
 FIGURES = (
     Figure("Problem 5: your unicycle path and controls (single shooting with your functions)",
            f"{WHOLE_CHAIN}::single_shooting", _draw_solution),
+)
+
+#: Realistic mistakes, each in one graded function: each must cost points there and nowhere else.
+MUTANTS = (
+    Mutation("unicycle_dynamics", "u[0] * jnp.cos(x[2]), u[0] * jnp.sin(x[2])",
+             "u[0] * jnp.sin(x[2]), u[0] * jnp.cos(x[2])", "sin and cos swapped"),
+    # Both make the whole chain diverge at its first Newton step (T = -5e9, T = 1e13): the
+    # driver then stops before integrating there.
+    Mutation("unicycle_dynamics", "u[0] * jnp.cos(x[2]), u[0] * jnp.sin(x[2])",
+             "u[1] * jnp.cos(x[2]), u[0] * jnp.sin(x[2])", "omega for v in dx/dt"),
+    Mutation("unicycle_dynamics", "u[0] * jnp.sin(x[2]), u[1]])", "u[0] * jnp.sin(x[2]), u[0]])",
+             "v for omega in dtheta/dt"),
+    Mutation("hamiltonian", "alpha + jnp.sum(u ** 2)", "jnp.sum(u ** 2)", "running cost without alpha"),
+    Mutation("optimal_control", "-p[2] / 2])", "-p[2]])", "factor 1/2 missing in omega*"),
+    Mutation("optimal_control", "[-(p[0] * jnp.cos(x[2])", "[(p[0] * jnp.cos(x[2])", "sign of v*"),
+    Mutation("noc_ode", "dp = jnp.array([0.0, 0.0, u[0] *", "dp = jnp.array([0.0, 0.0, -u[0] *",
+             "costate equation with the wrong sign"),
+    Mutation("noc_trajectories", "ts = jnp.linspace(0.0, T, N)", "ts = jnp.linspace(0.0, T, N + 1)",
+             "one sample too many"),
+    Mutation("noc_trajectories", "us = jax.vmap(optimal_control)(xs, ps)",
+             "us = jax.vmap(optimal_control)(xs, jnp.broadcast_to(ps[0], ps.shape))",
+             "controls from the initial costate only"),
+    Mutation("boundary_residual", "hamiltonian(xs[-1], ps[-1], us[-1]))",
+             "hamiltonian(xs[-1], ps[-1], us[-1]) - alpha)", "free-final-time condition H(T) = alpha"),
+    Mutation("newton_step", "z = z - jnp.linalg.solve(", "z = z + jnp.linalg.solve(", "step in the wrong direction"),
+    Mutation("newton_step", "jax.jacrev(residual)(z), residual(z)", "jax.jacrev(residual)(z).T, residual(z)",
+             "transposed Jacobian"),
 )

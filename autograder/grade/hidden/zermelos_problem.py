@@ -22,7 +22,7 @@ from solutions import zermelos_problem as ref
 
 from ...testing.checks import failure
 from ...testing.compare import as_array
-from ...testing.spec import Call, Figure, Score, Case
+from ...testing.spec import Call, Case, Figure, Mutation, Score
 
 SETTINGS = [(10.0, 20, 1.0), (10.0, 20, 0.75), (10.0, 16, 1.0)]
 FEASIBLE = 1e-5      # violation of the dynamics and boundary conditions allowed
@@ -179,4 +179,21 @@ FIGURES = (
            _draw_paths(_collocation)),
     Figure("Zermelo: the Euler rollouts of your direct-shooting controls", "zermelo_direct_shooting::solve",
            _draw_paths(_shooting)),
+)
+
+#: Realistic mistakes, each in one graded function: each must cost points there and nowhere else.
+MUTANTS = (
+    Mutation("zermelo_direct_collocation", "y[1:] - y[:-1] - h * v * np.sin(u),",
+             "y[1:] - y[:-1] - h * v * np.cos(u),", "cos for sin in the y dynamics"),
+    Mutation("zermelo_direct_collocation", "[x[0], y[0], x[N] - M, y[N] - l]",
+             "[x[0], y[0], x[N] - l, y[N] - M]", "target coordinates swapped"),
+    Mutation("zermelo_direct_collocation", "h * (v * np.cos(u) + flow(y[:-1])),",
+             "h * (v * np.cos(u) - flow(y[:-1])),", "current with the wrong sign"),
+    Mutation("zermelo_direct_shooting", "return np.array([x[N] - M, y[N] - l])",
+             "return np.array([x[N] - M, y[N] - l / 2])", "terminal condition on half the river"),
+    Mutation("zermelo_direct_shooting", "bounds=Bounds(-u_max * np.ones(N), u_max * np.ones(N))",
+             "bounds=Bounds(-np.pi * np.ones(N), np.pi * np.ones(N))", "control bound ignored"),
+    Mutation("zermelo_direct_shooting", "h = t_f / N\n", "h = t_f / (N + 1)\n", "off-by-one step length"),
+    Mutation("zermelo_direct_collocation", "    if z0 is None:\n", "    if True:\n", "initial guess z0 ignored"),
+    Mutation("zermelo_direct_shooting", "    if u0 is None:\n", "    if True:\n", "initial guess u0 ignored"),
 )
