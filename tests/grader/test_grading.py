@@ -10,11 +10,13 @@ from autograder.assign.solved import fill_stubs, reference_source, solve_noteboo
 from autograder.assign.variants import mutated_notebook, rounds
 from autograder.catalog import BY_STEM, NOTEBOOKS
 from autograder.grade.hidden import hidden_tests, mutants
-from autograder.grade.runner import grade_notebook
+from autograder.grade.runner import NotebookReference, grade_notebook
 from autograder.notebooks.source import node_source
 from autograder.testing.run import qualified_name
 from autograder.sandbox.batches import BatchResult, CallResult
 from autograder.sandbox.session import Sandbox
+from autograder.testing.reference import MissingExpected, NoReference
+from autograder.testing.run import run_tests
 
 ALTERNATIVES = Path(__file__).parent / "alternatives"
 
@@ -141,17 +143,18 @@ def test_a_different_correct_implementation_gets_full_marks(notebook, path, sand
 
 
 class RecordingSandbox:
-    """Stands in for the sandbox: records what each batch calls and which references it loads."""
+    """Stands in for the sandbox: records what each batch calls and which references it loads, and
+    answers every call with ``result``."""
 
-    def __init__(self):
-        self.batches = []
+    def __init__(self, result=CallResult("missing")):
+        self.batches, self.result = [], result
 
     def run_batches(self, student, batches):
         results = []
         for batch in batches:
             self.batches.append(({call["function"] for c in batch["cases"] for call in c["calls"]},
                                  set(batch["from_reference"])))
-            results.append(BatchResult(cases=[[CallResult("missing")] * len(c["calls"]) for c in batch["cases"]]))
+            results.append(BatchResult(cases=[[self.result] * len(c["calls"]) for c in batch["cases"]]))
         return results
 
 
@@ -166,3 +169,15 @@ def test_no_reference_is_loaded_before_the_tests_of_its_function(notebook, tmp_p
         assert not called & loaded, f"{sorted(called & loaded)} tested after their reference was loaded"
         loaded |= references
     assert len(recorder.batches) == len({t.function if t.isolated else None for t in hidden_tests(notebook)})
+
+
+def test_a_missing_expected_value_is_the_graders_error_never_computed_here(tmp_path, monkeypatch):
+    """Not scored as the student's bad value, and not computed in the grader's process: the run stops."""
+    notebook = BY_STEM["analytic_problems"]
+    path = tmp_path / notebook.filename
+    nbformat.write(solve_notebook(notebook), path)
+    monkeypatch.setattr("autograder.grade.expected.CACHE", tmp_path / "nothing")
+    with pytest.raises(MissingExpected, match="ensure_expected"):
+        NotebookReference(notebook)
+    with pytest.raises(MissingExpected, match="no expected value for call 0 of extremal_curve::grid"):
+        run_tests(notebook, path, hidden_tests(notebook), RecordingSandbox(CallResult("ok", 1.0)), NoReference())
