@@ -28,13 +28,12 @@ from pathlib import Path
 
 import nbformat
 
-from autograder.assign.mutants import MUTANTS, rounds
 from autograder.assign.solved import fill_stubs, reference_source, solve_notebook
-from autograder.assign.variants import mutated_notebook
+from autograder.assign.variants import mutated_notebook, rounds
 from autograder.catalog import BY_STEM, NOTEBOOKS, REPO_ROOT
-from autograder.grade.hidden import hidden_tests
+from autograder.grade.hidden import hidden_tests, mutants
 from autograder.grade.report import write_atomic
-from autograder.grade.runner import Reference
+from autograder.grade.runner import NotebookReference
 from autograder.notebooks.read import code_cells
 from autograder.notebooks.source import node_source
 from autograder.sandbox import wire
@@ -90,7 +89,12 @@ def alternative(path):
     return notebook, sources, defined, expect
 
 
-ALTERNATIVE_FILES = sorted(ALTERNATIVES.glob("*.py"))
+def alternative_files(notebook):
+    """A notebook's alternatives: ``<stem>.py``, then its ``<stem>__<case>.py`` (none is found otherwise)."""
+    return sorted(ALTERNATIVES.glob(f"{notebook.stem}.py")) + sorted(ALTERNATIVES.glob(f"{notebook.stem}__*.py"))
+
+
+ALTERNATIVE_FILES = [path for nb in NOTEBOOKS for path in alternative_files(nb)]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -133,8 +137,8 @@ class Variant:
 
 
 VARIANTS = ([Variant(f"{nb.stem}-{kind}", kind, nb.stem) for nb in NOTEBOOKS for kind in ("reference", "starter")]
-            + [Variant(f"{stem}-round{i}", "mutants", stem, tuple(group))
-               for stem, mutants in MUTANTS.items() for i, group in enumerate(rounds(mutants))]
+            + [Variant(f"{nb.stem}-round{i}", "mutants", nb.stem, tuple(group))
+               for nb in NOTEBOOKS for i, group in enumerate(rounds(mutants(nb)))]
             + [Variant(p.stem, "alternative", p.stem.split("__")[0], path=p) for p in ALTERNATIVE_FILES])
 
 
@@ -145,7 +149,7 @@ def verdict(variant, result, tests=None):
     ----------
     variant : Variant
     result : autograder.testing.run.NotebookResult
-    tests : sequence of autograder.testing.spec.Test, optional
+    tests : sequence of autograder.testing.spec.Case, optional
         The tests it was graded with (default: the notebook's hidden tests).
 
     Returns
@@ -182,14 +186,14 @@ def mistakes_verdict(stem, mutants, scores, tests=None):
     mutants : sequence of autograder.assign.variants.Mutation
     scores : sequence of (str, float, float)
         ``(<function>::<test>, score, max_score)`` of every test of the notebook.
-    tests : sequence of autograder.testing.spec.Test, optional
+    tests : sequence of autograder.testing.spec.Case, optional
         The tests graded (default: the notebook's hidden tests).
 
     Returns
     -------
     str or None
     """
-    isolated = {t.key: t.isolated for t in (tests or hidden_tests(stem))}
+    isolated = {t.key: t.isolated for t in (tests or hidden_tests(BY_STEM[stem]))}
     totals = {}
     for key, score, most in scores:
         got, best = totals.get(key.split("::")[0], (0.0, 0.0))
@@ -213,8 +217,8 @@ def grade_variant(variant, sandbox, reference, tests=None, from_file=True):
     variant : Variant
     sandbox : object
         ``run_batches(student, batches)`` as :class:`autograder.sandbox.session.Sandbox` has it.
-    reference : autograder.grade.runner.Reference
-    tests : sequence of autograder.testing.spec.Test, optional
+    reference : autograder.testing.reference.Reference
+    tests : sequence of autograder.testing.spec.Case, optional
         Default: the notebook's hidden tests.
     from_file : bool
         Grade the notebook written to a file, as a submission is (else its code cells, built
@@ -224,7 +228,7 @@ def grade_variant(variant, sandbox, reference, tests=None, from_file=True):
     -------
     autograder.testing.run.NotebookResult
     """
-    tests = tests or hidden_tests(variant.stem)
+    tests = tests or hidden_tests(variant.notebook)
     if not from_file:
         return run_tests(variant.notebook, list(_cells(variant)), tests, sandbox, reference)
     with tempfile.TemporaryDirectory() as folder:
@@ -257,14 +261,14 @@ def _calls_key(test):
 
 
 def _encode_batch(result):
-    return {"load_problems": result.load_problems, "output": result.output,
+    return {"load_problems": result.load_problems,
             "cases": [[{"status": r.status, "message": r.message, "value": wire.encode(r.value)} for r in case]
                       for case in result.cases]}
 
 
 def _decode_batch(data):
     return BatchResult(data["load_problems"], [[CallResult(r["status"], wire.decode(r["value"]), r["message"])
-                                                for r in case] for case in data["cases"]], data["output"])
+                                                for r in case] for case in data["cases"]])
 
 
 class RecordingSandbox:
@@ -294,7 +298,7 @@ class ReplaySandbox:
         return [_decode_batch(self.recording["batches"][key]) for key in keys]
 
 
-class RecordedReference(Reference):
+class RecordedReference(NotebookReference):
     """The reference with its expected values and times as recorded, not from ``build/expected``."""
 
     def __init__(self, notebook, recording):
@@ -346,7 +350,7 @@ def is_current(stem):
     recording = load_recording(stem)
     if recording is None:
         return False
-    tests = [_passing(t) for t in hidden_tests(stem)]
+    tests = [_passing(t) for t in hidden_tests(BY_STEM[stem])]
     try:
         for variant in VARIANTS:
             if variant.stem == stem:
@@ -356,25 +360,30 @@ def is_current(stem):
     return True
 
 
+def write_recording(stem, batches):
+    """Keep the batches a sandbox gave for every variant of a notebook (:class:`RecordingSandbox`),
+    with the reference's values and times, in ``build/recorded/<stem>.json``."""
+    notebook = BY_STEM[stem]
+    reference = NotebookReference(notebook)
+    expected = {test.key: {"calls": _calls_key(test), "seconds": reference.seconds(test),
+                           "values": {str(i): wire.encode(v) for i, v in reference.expected(test).items()}}
+                for test in hidden_tests(notebook)}
+    write_atomic(recording_path(stem), json.dumps({"expected": expected, "batches": batches}))
+
+
 def record(stem):
-    """Grade every variant of a notebook in the sandbox and keep what the sandbox gave
-    (with the reference's values and times) in ``build/recorded/<stem>.json``."""
+    """Grade every variant of a notebook in the sandbox and keep what the sandbox gave."""
     from autograder.grade.expected import ensure_expected, seed_path
     from autograder.sandbox.session import Sandbox
 
     ensure_expected()
-    notebook = BY_STEM[stem]
-    reference = Reference(notebook)
-    expected = {test.key: {"calls": _calls_key(test), "seconds": reference.seconds(test),
-                           "values": {str(i): wire.encode(v) for i, v in reference.expected(test).items()}}
-                for test in hidden_tests(stem)}
     batches = {}
     with Sandbox(seed_cache=seed_path()) as sandbox:
         recorder = RecordingSandbox(sandbox, batches)
         for variant in VARIANTS:
             if variant.stem == stem:
-                grade_variant(variant, recorder, reference)
-    write_atomic(recording_path(stem), json.dumps({"expected": expected, "batches": batches}))
+                grade_variant(variant, recorder, NotebookReference(variant.notebook))
+    write_recording(stem, batches)
 
 
 def record_saying_why(stem, why):

@@ -1,5 +1,6 @@
 """The vocabulary of the declarative test specifications: the hidden tests
-(``autograder/grade/hidden``) and the public self-checks (``autograder/check/public``).
+(``autograder/grade/hidden``), the mistakes they must catch, and the public
+self-checks (``autograder/check/public``).
 
 A test names the graded function it is about, the calls to make in the
 student's namespace, how many points it is worth, one sentence saying what it
@@ -36,6 +37,22 @@ class Result:
     call: int
     item: tuple = ()
 
+    def take(self, value):
+        """The argument, out of the value that call ``call`` returned.
+
+        Parameters
+        ----------
+        value : object
+            What the earlier call returned (the student's or the reference's).
+
+        Returns
+        -------
+        object
+        """
+        for i in self.item:
+            value = value[i]
+        return value
+
 
 @dataclass(frozen=True)
 class Call:
@@ -63,8 +80,8 @@ class Score:
 
 
 @dataclass(frozen=True)
-class Test:
-    """One hidden test.
+class Case:
+    """One test case: a hidden test or a public self-check.
 
     Parameters
     ----------
@@ -96,7 +113,7 @@ class Test:
         Seconds the check may compute on the student's values in the grader.
     limit_factor, compile_allowance : float
         How the sandbox's time limit is sized from the reference's time.
-    alone : Test, optional
+    alone : Case, optional
         What to run instead, with the student's own functions, when a call of
         an isolated test fails inside the reference code standing in for
         them (``jax.jacfwd`` through the reference's odeint): same function,
@@ -150,3 +167,24 @@ class Figure:
     test: str
     draw: object
     budget: float = BUDGET
+
+
+@dataclass(frozen=True)
+class Mutation:
+    """A realistic mistake in one graded function: a piece of its reference source replaced
+    (:func:`autograder.assign.variants.mutated_notebook` makes the notebook).
+
+    Parameters
+    ----------
+    function : str
+        The graded function changed.
+    old, new : str
+        Text of the reference source and what it becomes (``old`` must occur).
+    what : str
+        The mistake, in a few words.
+    """
+
+    function: str
+    old: str
+    new: str
+    what: str

@@ -11,10 +11,9 @@ import jsonschema
 import pytest
 
 from autograder.assign.examples import MISTAKES, PARTIAL, build_examples
-from autograder.assign.mutants import MUTANTS
-from autograder.catalog import NOTEBOOKS, REPO_ROOT
+from autograder.catalog import BY_STEM, NOTEBOOKS, REPO_ROOT
 from autograder.grade.batch import grade_all
-from autograder.grade.hidden import hidden_tests
+from autograder.grade.hidden import hidden_tests, mutants
 from autograder.testing.spec import WHOLE_CHAIN
 from conftest import EXAMPLES
 from recorded import mistakes_verdict
@@ -45,7 +44,7 @@ GRADESCOPE_SCHEMA = {
 }
 
 #: Each notebook's points: what its hidden tests are worth.
-POINTS = {nb.stem: sum(t.points for t in hidden_tests(nb.stem)) for nb in NOTEBOOKS}
+POINTS = {nb.stem: sum(t.points for t in hidden_tests(nb)) for nb in NOTEBOOKS}
 
 
 @pytest.fixture
@@ -104,12 +103,12 @@ def test_scores_of_the_example_class_follow_from_the_catalog(graded):
     partial = rows["partial_submission"]
     assert {stem: float(partial[stem]) for stem in POINTS} == {s: p if s in PARTIAL else 0.0 for s, p in POINTS.items()}
     # The student with mistakes loses points on each mistaken function, and nowhere else.
-    mistakes = {stem: [m for m in MUTANTS[stem] if (stem, m.what) in MISTAKES] for stem in POINTS}
-    for stem, mutants in mistakes.items():
+    mistakes = {stem: [m for m in mutants(BY_STEM[stem]) if (stem, m.what) in MISTAKES] for stem in POINTS}
+    for stem, made in mistakes.items():
         scores = [(t["name"].split("::", 1)[1], t["score"], t["max_score"])
                   for t in documents["realistic_mistakes"]["tests"] if t["name"].split("::")[0] == stem]
-        assert mutants or float(rows["realistic_mistakes"][stem]) == POINTS[stem]
-        why = mistakes_verdict(stem, mutants, scores)
+        assert made or float(rows["realistic_mistakes"][stem]) == POINTS[stem]
+        why = mistakes_verdict(stem, made, scores)
         assert why is None, why
 
 

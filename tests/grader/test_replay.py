@@ -9,8 +9,8 @@ import dataclasses
 
 import pytest
 
-from autograder.assign.mutants import MUTANTS
-from autograder.grade.hidden import hidden_tests
+from autograder.catalog import BY_STEM, NOTEBOOKS
+from autograder.grade.hidden import hidden_tests, mutants
 from autograder.testing.spec import Score
 from recorded import VARIANTS, Stale, load_recording, record_saying_why, replay, verdict
 
@@ -58,13 +58,13 @@ def _always_passing(tests, function):
                  for t in tests)
 
 
-MUTATED = sorted({(stem, m.function) for stem, mutants in MUTANTS.items() for m in mutants})
+MUTATED = sorted({(nb.stem, m.function) for nb in NOTEBOOKS for m in mutants(nb)})
 
 
 @pytest.mark.parametrize("stem,function", MUTATED, ids=[f"{s}::{f}" for s, f in MUTATED])
 def test_a_check_that_passes_everything_is_caught(stem, function, recordings):
     """With every check of one function made to pass anything, the replay of its mutants fails."""
-    tests = _always_passing(hidden_tests(stem), function)
+    tests = _always_passing(hidden_tests(BY_STEM[stem]), function)
     rounds = [v for v in VARIANTS if v.stem == stem and any(m.function == function for m in v.mutants)]
     verdicts = [verdict(v, recordings.replay(v, tests), tests) for v in rounds]
     assert rounds and all(f"{function} (" in (why or "") and "lost no points" in why for why in verdicts), verdicts
@@ -73,7 +73,7 @@ def test_a_check_that_passes_everything_is_caught(stem, function, recordings):
 def test_a_recording_is_stale_when_what_the_sandbox_is_asked_changes_not_when_a_check_does(recordings):
     variant = next(v for v in VARIANTS if v.id == "analytic_problems-reference")
     recordings.replay(variant)
-    recording, tests = recordings.loaded[variant.stem], hidden_tests(variant.stem)
+    recording, tests = recordings.loaded[variant.stem], hidden_tests(variant.notebook)
     first = tests[0]
     failing = (dataclasses.replace(first, check=lambda outcome: Score(0.0)), *tests[1:])
     assert replay(variant, recording, failing).tests[0].score == 0

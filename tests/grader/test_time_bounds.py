@@ -9,28 +9,27 @@ import nbformat
 import numpy as np
 import pytest
 
-from autograder.assign.mutants import MUTANTS
 from autograder.assign.solved import fill_stubs, reference_source, solve_notebook
 from autograder.assign.variants import mutated_notebook
 from autograder.catalog import BY_STEM
 from autograder.grade import feedback
 from autograder.grade.batch import grade_all
 from autograder.grade.expected import ensure_expected, load_expected
-from autograder.grade.hidden import hidden_tests
+from autograder.grade.hidden import hidden_tests, mutants
 from autograder.grade.hidden import unicycle_optimal_control as hidden
-from autograder.grade.runner import Reference
+from autograder.grade.runner import NotebookReference
 from autograder.sandbox.batches import BatchResult, CallResult
 from autograder.testing import pictures
 from autograder.testing.budget import OverBudget, within
 from autograder.testing.compare import mismatch
 from autograder.testing.outcome import Outcome
+from autograder.testing.reference import NoReference
 from autograder.testing.run import run_tests
-from autograder.testing.spec import Call, Figure, Score
-from autograder.testing.spec import Test as Spec
+from autograder.testing.spec import Call, Case, Figure, Score
 from solutions import unicycle_optimal_control as ref
 
 NOTEBOOK = BY_STEM["unicycle_optimal_control"]
-CHAIN = next(t for t in hidden_tests(NOTEBOOK.stem) if not t.isolated)
+CHAIN = next(t for t in hidden_tests(NOTEBOOK) if not t.isolated)
 
 
 def spin(seconds):
@@ -86,9 +85,9 @@ class FakeSandbox:
 
 
 def test_a_check_past_its_budget_costs_its_own_test_only(tmp_path):
-    slow = Spec("unicycle_dynamics", "slow", "a check that never ends", 1, (Call("unicycle_dynamics"),),
+    slow = Case("unicycle_dynamics", "slow", "a check that never ends", 1, (Call("unicycle_dynamics"),),
                 lambda outcome: spin(60), budget=0.3)
-    quick = Spec("hamiltonian", "quick", "a check that passes", 1, (Call("hamiltonian"),), lambda outcome: Score(1.0))
+    quick = Case("hamiltonian", "quick", "a check that passes", 1, (Call("hamiltonian"),), lambda outcome: Score(1.0))
     path = tmp_path / NOTEBOOK.filename
     nbformat.write(solve_notebook(NOTEBOOK), path)
     started = time.monotonic()
@@ -102,12 +101,12 @@ def test_a_check_past_its_budget_costs_its_own_test_only(tmp_path):
 def test_time_limits_are_sized_from_the_reference_and_said_on_a_time_out(tmp_path):
     ensure_expected()
     _, seconds = load_expected(NOTEBOOK)
-    assert set(seconds) == {t.key for t in hidden_tests(NOTEBOOK.stem)} and all(s > 0 for s in seconds.values())
+    assert set(seconds) == {t.key for t in hidden_tests(NOTEBOOK)} and all(s > 0 for s in seconds.values())
     path = tmp_path / NOTEBOOK.filename
     nbformat.write(solve_notebook(NOTEBOOK), path)
     sandbox = FakeSandbox(CallResult("timeout", message="this call timed out after 9 s"))
-    result = run_tests(NOTEBOOK, path, hidden_tests(NOTEBOOK.stem), sandbox, Reference(NOTEBOOK))
-    for test in hidden_tests(NOTEBOOK.stem):
+    result = run_tests(NOTEBOOK, path, hidden_tests(NOTEBOOK), sandbox, NotebookReference(NOTEBOOK))
+    for test in hidden_tests(NOTEBOOK):
         limit = sandbox.timeouts[tuple(c.function for c in test.calls)]
         assert limit == pytest.approx(min(test.timeout, test.limit_factor * seconds[test.key] + test.compile_allowance),
                                       abs=0.05)
@@ -118,7 +117,7 @@ def test_time_limits_are_sized_from_the_reference_and_said_on_a_time_out(tmp_pat
 
 def shooting_outcome(p0, T):
     return Outcome(CHAIN, [CallResult("ok", (np.asarray(p0, dtype=float), T)),
-                           CallResult("timeout", message="this call timed out")], ref, {})
+                           CallResult("timeout", message="this call timed out")])
 
 
 @pytest.mark.parametrize("p0, T, words", [
@@ -155,8 +154,8 @@ def test_huge_values_are_neither_drawn_nor_converted():
     assert time.process_time() - started < 1
     drawn = []
     figure = Figure("a picture", "f::t", lambda outcome, subplots: drawn.append(1))
-    test = Spec("f", "t", "", 1, (Call("f"),), None)
-    reference = type("R", (), {"module": None, "expected": lambda self, t: {}})()
+    test = Case("f", "t", "", 1, (Call("f"),), None)
+    reference = NoReference()
     pictures.draw_all([figure], {"f::t": test}, {"f::t": [CallResult("ok", np.zeros(10**6))]}, reference)
     assert not drawn
     slow = Figure("a slow picture", "f::t", lambda outcome, subplots: spin(60), budget=0.3)
@@ -165,11 +164,11 @@ def test_huge_values_are_neither_drawn_nor_converted():
     assert time.process_time() - started < 2
 
 
-def test_whole_chain_is_a_line_of_its_own(tmp_path):
+def test_whole_chain_is_a_line_of_its_own(tmp_path, expected_values):
     path = tmp_path / NOTEBOOK.filename
     nbformat.write(solve_notebook(NOTEBOOK), path)
-    result = run_tests(NOTEBOOK, path, hidden_tests(NOTEBOOK.stem), FakeSandbox(CallResult("missing")),
-                       Reference(NOTEBOOK))
+    result = run_tests(NOTEBOOK, path, hidden_tests(NOTEBOOK), FakeSandbox(CallResult("missing")),
+                       NotebookReference(NOTEBOOK))
     chain = [t for t in result.tests if t.function == "whole_chain"]
     assert [t.name for t in chain] == ["unicycle_optimal_control::whole_chain::single_shooting"]
     assert "unicycle_dynamics also failed their own tests" in chain[0].output
@@ -181,7 +180,7 @@ def test_whole_chain_is_a_line_of_its_own(tmp_path):
 
 
 def honest_mistake(what):
-    return next(m for m in MUTANTS[NOTEBOOK.stem] if m.what == what)
+    return next(m for m in mutants(NOTEBOOK) if m.what == what)
 
 
 @pytest.fixture(scope="module")

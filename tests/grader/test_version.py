@@ -9,7 +9,7 @@ from autograder.grade.version import digest, grader_version, scored_files
 
 #: Edits that cannot change a score: the version stays.
 UNSCORED = ["autograder/cli.py", "autograder/__main__.py", "autograder/grade/feedback.py",
-            "autograder/grade/written.py", "autograder/assign/mutants.py", "autograder/assign/release.py",
+            "autograder/grade/written.py", "autograder/assign/release.py",
             "autograder/check/selfcheck.py", "autograder/testing/pictures.py", "solutions/written.py",
             "README.md", "CONTRIBUTING.md"]
 #: Edits that can: the version changes.
