@@ -228,7 +228,7 @@ def _scanned_children():
 
 
 def tree_usage(root):
-    """Memory and CPU time of a process and all its descendants.
+    """Resident memory and CPU time of a process and all its descendants (their stat files only).
 
     Parameters
     ----------
@@ -239,35 +239,87 @@ def tree_usage(root):
     -------
     pids : list of int
         The processes of the tree.
-    memory_mb : float
-        Their proportional set size (a page shared by n processes counts 1/n in each: the
-        zygote's libraries, inherited by every process a worker forks, count once), in MB;
-        their resident memory where the kernel gives no PSS.
+    resident_mb : float
+        The sum of their resident set sizes, in MB: never below their PSS (:func:`tree_pss_mb`),
+        which costs a hundred times more to read.
     cpu_seconds : float
         Their user and system time, with that of their children that have
         ended and were waited for (utime + stime + cutime + cstime).
     """
-    pids, kilobytes, ticks = process_tree(root), 0, 0
+    pids, pages, ticks = process_tree(root), 0, 0
     for pid in pids:
         try:
             with open(f"/proc/{pid}/stat") as handle:
                 fields = handle.read().rsplit(")", 1)[1].split()
             ticks += sum(int(f) for f in fields[11:15])
-            kilobytes += _pss_kb(pid, int(fields[21]))
+            pages += int(fields[21])
         except (OSError, IndexError, ValueError):
             continue
-    return pids, kilobytes / 1024, ticks / _TICK
+    return pids, pages * _PAGE / 2**20, ticks / _TICK
 
 
-def _pss_kb(pid, resident_pages):
+def tree_pss_mb(pids):
+    """Proportional set size of processes, in MB.
+
+    A page shared by n processes counts 1/n in each, so the zygote's libraries, inherited
+    by every process a worker forks, count once; a process whose kernel gives no PSS
+    counts its resident memory.
+
+    Parameters
+    ----------
+    pids : list of int
+
+    Returns
+    -------
+    float
+    """
+    kilobytes = 0
+    for pid in pids:
+        try:
+            with open(f"/proc/{pid}/smaps_rollup") as handle:
+                kilobytes += next(int(line.split()[1]) for line in handle if line.startswith("Pss:"))
+        except (OSError, StopIteration, ValueError):
+            try:
+                with open(f"/proc/{pid}/statm") as handle:
+                    kilobytes += int(handle.read().split()[1]) * _PAGE // 1024
+            except (OSError, IndexError, ValueError):
+                continue
+    return kilobytes / 1024
+
+
+def tmpfs_mb(pid, paths):
+    """What the memory file systems at ``paths`` of a worker's root hold, in MB.
+
+    Files in a tmpfs are memory that no process's PSS shows. The paths are read
+    through ``/proc/<pid>/root``, as the worker sees them; 0 while the worker's
+    root is still this process's (before it has built its own, student code has
+    not run, and the paths would name the host's file systems).
+
+    Parameters
+    ----------
+    pid : int
+        The worker.
+    paths : list of str
+        Absolute paths inside the worker's root.
+
+    Returns
+    -------
+    float
+    """
     try:
-        with open(f"/proc/{pid}/smaps_rollup") as handle:
-            for line in handle:
-                if line.startswith("Pss:"):
-                    return int(line.split()[1])
+        theirs, ours = os.stat(f"/proc/{pid}/root/"), os.stat("/proc/self/root/")
     except OSError:
-        pass
-    return resident_pages * _PAGE // 1024
+        return 0.0
+    if (theirs.st_dev, theirs.st_ino) == (ours.st_dev, ours.st_ino):
+        return 0.0
+    used = 0
+    for path in paths:
+        try:
+            fs = os.statvfs(f"/proc/{pid}/root{path}")
+        except OSError:
+            continue
+        used += (fs.f_blocks - fs.f_bfree) * fs.f_frsize
+    return used / 2**20
 
 
 def _kill_tree(pids):
@@ -282,17 +334,21 @@ class _Watchdog(threading.Thread):
     CPU time limit; the watchdog stops the whole tree when it holds more
     memory (PSS) than allowed, has used more CPU time than the limit since
     it was armed, or has waited past the wall-clock backstop, and keeps why in
-    ``verdict`` (an exception for the reader to raise).
+    ``verdict`` (an exception for the reader to raise). The memory it holds is the
+    tree's PSS plus what its memory file systems hold (``tmpfs``); the PSS is read
+    only when the resident memory, its upper bound, is over the limit.
 
     Parameters
     ----------
     memory_mb : float
-        Memory (PSS) the tree may hold.
+        Memory the tree may hold.
+    tmpfs : list of str
+        The writable memory file systems in the worker's root (its /tmp, the compilation cache).
     """
 
-    def __init__(self, memory_mb):
+    def __init__(self, memory_mb, tmpfs=()):
         super().__init__(daemon=True)
-        self.memory_mb, self.root, self.verdict = memory_mb, None, None
+        self.memory_mb, self.tmpfs, self.root, self.verdict = memory_mb, tmpfs, None, None
         self._lock, self._halt = threading.Lock(), threading.Event()
         self._limit = self._cpu_start = self._wall_start = None
         self.start()
@@ -304,7 +360,7 @@ class _Watchdog(threading.Thread):
 
     def arm(self, cpu_seconds):
         """Give the coming wait a CPU time limit (and its wall-clock backstop) from now."""
-        cpu = tree_usage(self.root)[2] if self.root else 0.0
+        cpu = tree_usage(self.root)[2] if self.root else 0.0  # the stat files only: cheap
         with self._lock:
             self._limit, self._cpu_start, self._wall_start = cpu_seconds, cpu, time.monotonic()
 
@@ -319,7 +375,8 @@ class _Watchdog(threading.Thread):
                     continue
                 pids, resident, cpu = tree_usage(self.root)
                 used, waited = cpu - self._cpu_start, time.monotonic() - self._wall_start
-                if resident > self.memory_mb:
+                held = tmpfs_mb(self.root, self.tmpfs)
+                if resident + held > self.memory_mb and tree_pss_mb(pids) + held > self.memory_mb:
                     self.verdict = MemoryExceeded()
                 elif used > self._limit:
                     self.verdict = CpuTimeExceeded()
@@ -649,7 +706,8 @@ class Sandbox:
                      "memory_mb": 4 * self.memory_mb})
         drain = _OutputDrain(output_r)
         drain.start()
-        watchdog = _Watchdog(self.memory_mb)
+        # Confined, the worker's /tmp and the cache are memory file systems: what they hold counts.
+        watchdog = _Watchdog(self.memory_mb, () if self.zygote.mode == confine.NONE else ["/tmp", str(self.jax_cache)])
         lines = _Lines(results_r, watchdog)
         sent, worker = set(), []
 

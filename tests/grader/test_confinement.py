@@ -348,3 +348,46 @@ def test_a_student_holding_every_process_slot_costs_classmates_nothing(mode):
             assert unicycle["score"] == unicycle["max_score"] > 0, name
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
+
+
+HIDE = r'''
+import time
+
+def hide(tmp_mb, held_mb):
+    held = b"x" * (held_mb << 20)
+    chunk = b"x" * (1 << 20)
+    for part in range(tmp_mb // 50):  # files of 50 MB: each under the file size limit
+        with open(f"/tmp/hidden{part}", "wb") as handle:
+            for _ in range(50):
+                handle.write(chunk)
+    time.sleep(2)  # the watchdog looks every 0.1 s
+    return len(held)
+'''
+
+HIDER = r'''
+import json, sys
+from autograder.sandbox import wire
+from autograder.sandbox.session import Sandbox
+
+with Sandbox(memory_mb=int(sys.argv[1])) as sandbox:
+    batch = sandbox.run([{"cell": 0, "line": 1, "names": ["hide"], "source": sys.argv[2]}],
+                        [{"calls": [{"function": "hide", "args": [wire.encode(tmp_mb), wire.encode(100)]}],
+                          "timeout": 20} for tmp_mb in (0, 200)])
+print(json.dumps([case[0].status for case in batch.cases]))
+'''
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_memory_hidden_in_tmp_counts_against_the_limit(mode):
+    """Holding 100 MB fits a 250 MB limit (the worker's PSS: about 145 MB); holding it with
+    200 MB more in /tmp, a tmpfs that no process's PSS shows, is stopped for memory."""
+    require(mode)
+    scratch = scratch_folder()
+    try:
+        python, checkout = editable()
+        run = run_as(mode, [python, "-c", HIDER, "250", HIDE], cwd=checkout, env=grader_environment(scratch),
+                     capture_output=True, text=True, timeout=300)
+        assert run.returncode == 0, run.stderr[-3000:]
+        assert json.loads(run.stdout.splitlines()[-1]) == ["ok", "memory"]
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
