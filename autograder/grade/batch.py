@@ -13,7 +13,7 @@ from pathlib import Path
 
 from ..catalog import NOTEBOOKS
 from ..notebooks.read import NotebookError, read_regular
-from ..sandbox.session import confinement, shared_zygote
+from ..sandbox.session import MEMORY_MB, confinement, shared_zygote
 from .expected import ensure_expected
 from .version import grader_version
 from .report import grades_csv, printable, results_json, write_atomic, write_results
@@ -124,7 +124,7 @@ def _previous(path):
         return None
 
 
-def grade_one(student, out_dir, pictures=True):
+def grade_one(student, out_dir, pictures=True, memory_mb=MEMORY_MB):
     """Grade one student and write their feedback.html and results.json; returns (name, document).
 
     A failure of the grader itself is recorded in the document and the page (score 0, no
@@ -137,6 +137,8 @@ def grade_one(student, out_dir, pictures=True):
     out_dir : pathlib.Path
     pictures : bool
         Draw the feedback page's pictures.
+    memory_mb : float
+        Memory each sandbox worker may hold.
 
     Returns
     -------
@@ -148,7 +150,7 @@ def grade_one(student, out_dir, pictures=True):
     out_dir = Path(out_dir) / student.output
     started = time.monotonic()
     try:
-        notebooks = grade_submission(student.path, pictures)
+        notebooks = grade_submission(student.path, pictures, memory_mb)
         document = results_json(notebooks, fingerprint(student.path), time.monotonic() - started,
                                 student.notes)
         page = student_page(student.name, notebooks, student.notes)

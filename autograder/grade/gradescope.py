@@ -6,8 +6,73 @@ from pathlib import Path
 
 from ..catalog import NOTEBOOKS
 from ..notebooks.read import MAX_BYTES, NotebookError, open_regular
-from .batch import grade_all
-from .report import write_atomic
+from ..sandbox.session import MEMORY_MB
+from .batch import grade_one, student_folders
+from .expected import ensure_expected
+from .report import write_results
+
+#: What the container holds beside a sandbox worker's tree, in MB (PSS): the grader, the zygote
+#: and the worker's keeper. Measured at the peak of the full-marks example in the stand-in
+#: (tests/gradescope): 179 + 104 + 48 = 331 MB; with a margin.
+BESIDE_WORKER_MB = 350
+#: The least a worker may hold, whatever the container: correct JAX shooting code peaks at
+#: 357 MB (PSS) while it compiles (the full-marks example, measured as above).
+WORKER_FLOOR_MB = 384
+
+
+def _cgroup_limits():
+    """The memory limits (bytes) of this process's cgroups, v2 (``memory.max``) and v1
+    (``memory.limit_in_bytes``), at their own path and at the mount's root (a container's view)."""
+    try:
+        lines = Path("/proc/self/cgroup").read_text().splitlines()
+    except OSError:
+        lines = []
+    for line in lines:
+        _, controllers, path = line.split(":", 2)
+        if controllers == "":
+            places = [Path("/sys/fs/cgroup") / path.lstrip("/") / "memory.max", Path("/sys/fs/cgroup/memory.max")]
+        elif "memory" in controllers.split(","):
+            folder = Path("/sys/fs/cgroup/memory")
+            places = [folder / path.lstrip("/") / "memory.limit_in_bytes", folder / "memory.limit_in_bytes"]
+        else:
+            continue
+        for place in places:
+            try:
+                text = place.read_text().strip()
+            except OSError:
+                continue
+            if text.isdigit():
+                yield int(text)
+            break
+
+
+def container_memory_mb():
+    """The memory this container may use, in MB: its cgroup's limit, or the machine's when smaller
+    (no limit reads as ``max``, or as a huge number in cgroup v1).
+
+    Returns
+    -------
+    float
+    """
+    with open("/proc/meminfo") as handle:
+        total = next(int(line.split()[1]) * 1024 for line in handle if line.startswith("MemTotal:"))
+    return min([total, *_cgroup_limits()]) / 2**20
+
+
+def worker_memory_mb(container_mb):
+    """The memory limit of each sandbox worker in a container of ``container_mb``: what is left
+    beside the grader's own footprint, at most the usual limit, at least the floor.
+
+    Parameters
+    ----------
+    container_mb : float
+
+    Returns
+    -------
+    int
+        Whole MB (the worker's address-space backstop is set from it).
+    """
+    return max(WORKER_FLOOR_MB, min(MEMORY_MB, int(container_mb - BESIDE_WORKER_MB)))
 
 
 def _entries(submission):
@@ -64,10 +129,19 @@ def run_gradescope(root):
         The results document.
     """
     root = Path(root)
+    container_mb = container_memory_mb()
+    memory_mb = worker_memory_mb(container_mb)
     with tempfile.TemporaryDirectory(prefix="gradescope-") as scratch:
         submissions, out = Path(scratch) / "submissions", Path(scratch) / "out"
         collect(root / "submission", submissions / "student")
-        # Gradescope shows results.json, never the feedback page: its pictures would only cost time.
-        [(_, document)] = grade_all(submissions, out, jobs=1, pictures=False)
-        write_atomic(root / "results" / "results.json", (out / "student" / "results.json").read_text())
+        ensure_expected()  # setup.sh made them: only checked here
+        [student] = student_folders(submissions)
+        # Gradescope shows results.json, never the feedback page: its pictures (and the class
+        # page's) would only cost time.
+        _, document = grade_one(student, out, pictures=False, memory_mb=memory_mb)
+    document["extra_data"]["memory"] = {
+        "container_mb": round(container_mb), "worker_limit_mb": memory_mb,
+        "why": f"what the container holds beside the grader's own {BESIDE_WORKER_MB} MB, "
+               f"between {WORKER_FLOOR_MB} and {MEMORY_MB} MB"}
+    write_results(root / "results" / "results.json", document)
     return document

@@ -2,7 +2,7 @@
 import importlib
 
 from ..catalog import NOTEBOOKS
-from ..sandbox.session import Sandbox
+from ..sandbox.session import MEMORY_MB, Sandbox
 from ..testing.run import run_tests
 from .expected import load_expected, seed_path
 from .hidden import hidden_figures, hidden_tests
@@ -69,7 +69,7 @@ def grade_notebook(notebook, path, sandbox, pictures=True):
                      hidden_figures(notebook.stem) if pictures else ())
 
 
-def grade_submission(folder, pictures=True):
+def grade_submission(folder, pictures=True, memory_mb=MEMORY_MB):
     """Grade every notebook of one student's folder.
 
     Parameters
@@ -77,11 +77,13 @@ def grade_submission(folder, pictures=True):
     folder : pathlib.Path
     pictures : bool
         Draw the feedback page's pictures.
+    memory_mb : float
+        Memory each sandbox worker may hold (see :class:`autograder.sandbox.session.Sandbox`).
 
     Returns
     -------
     list of autograder.testing.run.NotebookResult
         In the catalog's order.
     """
-    with Sandbox(seed_cache=seed_path()) as sandbox:
+    with Sandbox(seed_cache=seed_path(), memory_mb=memory_mb) as sandbox:
         return [grade_notebook(nb, folder / nb.filename, sandbox, pictures) for nb in NOTEBOOKS]

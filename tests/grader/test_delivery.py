@@ -14,6 +14,7 @@ import pytest
 from PIL import Image
 
 from autograder.assign.gradescope import build_gradescope_zip
+from autograder.grade.gradescope import BESIDE_WORKER_MB, WORKER_FLOOR_MB, container_memory_mb, worker_memory_mb
 from autograder.assign.release import build_student_release
 from autograder.assign.solved import solve_notebook
 from autograder.catalog import BY_STEM, NOTEBOOKS
@@ -54,6 +55,18 @@ def test_gradescope_zip_grades_a_simulated_autograder_tree(tmp_path):
     assert analytic and all(t["status"] == "passed" for t in analytic)
     others = [t for t in document["tests"] if not t["name"].startswith("analytic_problems::")]
     assert others and all("not submitted" in t["output"] for t in others)
+    memory = document["extra_data"]["memory"]
+    assert memory["worker_limit_mb"] == worker_memory_mb(container_memory_mb()) and memory["container_mb"] > 0
+    assert sorted(p.name for p in (root / "results").iterdir()) == ["results.json"]
+
+
+@pytest.mark.parametrize("container_mb, limit", [
+    (768, 768 - BESIDE_WORKER_MB),   # Gradescope's default: what the grader leaves
+    (512, WORKER_FLOOR_MB),          # too small: correct shooting code must still compile
+    (4096, MEMORY_MB)])              # large: the usual limit, as `grade` has it
+def test_gradescope_workers_get_what_the_container_leaves_beside_the_grader(container_mb, limit):
+    assert 768 - BESIDE_WORKER_MB > WORKER_FLOOR_MB
+    assert worker_memory_mb(container_mb) == limit
 
 
 @pytest.fixture(scope="module")
