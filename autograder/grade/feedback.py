@@ -10,7 +10,7 @@ from urllib.parse import quote
 import numpy as np
 
 from ..catalog import NOTEBOOKS
-from ..testing.pictures import plt, png_data_uri
+from ..testing.pictures import png_data_uri, pyplot
 from ..testing.spec import WHOLE_CHAIN
 
 STYLE = """
@@ -94,7 +94,7 @@ def student_page(student, notebooks, notes=()):
 
 
 def _histogram(totals, most):
-    figure, axes = plt.subplots(figsize=(6, 2.8))
+    figure, axes = pyplot().subplots(figsize=(6, 2.8))
     axes.hist(totals, bins=np.linspace(0, most or 1, 11), color="#3b7dd8", edgecolor="white")
     axes.set_xlabel("total score")
     axes.set_ylabel("students")

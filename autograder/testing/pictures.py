@@ -1,20 +1,32 @@
 """Draw feedback figures off screen and turn them into PNG data URIs."""
 import base64
+import functools
 import io
 
-import matplotlib
 import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-
-from .budget import OverBudget, within  # noqa: E402
-from .compare import as_array  # noqa: E402
-from .outcome import Outcome  # noqa: E402
+from .budget import OverBudget, within
+from .compare import as_array
+from .outcome import Outcome
 
 #: Most numbers a picture draws from a student's values; more are not drawn (drawing is C code
 #: that a time budget interrupts only once it returns).
 MAX_DRAWN = 200_000
+
+
+@functools.cache
+def pyplot():
+    """matplotlib's pyplot, drawing off screen; imported by the first picture drawn (Gradescope's
+    runs draw none, and importing it costs a second of CPU time).
+
+    Returns
+    -------
+    module
+    """
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot
+    return matplotlib.pyplot
 
 
 def _numbers(value):
@@ -31,7 +43,7 @@ def png_data_uri(figure):
     """A matplotlib figure as a ``data:image/png;base64,...`` URI (the figure is closed)."""
     buffer = io.BytesIO()
     figure.savefig(buffer, format="png", dpi=80, bbox_inches="tight")
-    plt.close(figure)
+    pyplot().close(figure)
     return "data:image/png;base64," + base64.b64encode(buffer.getvalue()).decode()
 
 
@@ -53,7 +65,7 @@ def draw_all(figures, tests, results, reference):
     -------
     list of (str, str)
     """
-    pictures = []
+    pictures, plt = [], pyplot()
     for figure in figures:
         if figure.test not in results or sum(_numbers(r.value) for r in results[figure.test]) > MAX_DRAWN:
             continue
