@@ -90,6 +90,39 @@ def load_expected(notebook):
         return {}, {}
 
 
+def derived(name, compute):
+    """A value the hidden tests derive from the reference at import (an optimum, a warm start),
+    computed once per grader version and kept beside the expected values.
+
+    setup.sh's image then holds it (its expected-values processes import the hidden
+    tests), so no submission graded there pays for the reference's solves. The value
+    is the same whether kept or just computed: it goes through :mod:`wire` either way.
+
+    Parameters
+    ----------
+    name : str
+        A name of its own among the kept values (``<stem>.<what>``).
+    compute : callable
+        Takes no argument and returns a value that :mod:`wire` encodes.
+
+    Returns
+    -------
+    object
+        The value as :func:`wire.decode` gives it back.
+    """
+    path = CACHE / f"{name}-{grader_version()}.json"
+    try:
+        return wire.decode(json.loads(path.read_text()))
+    except (OSError, ValueError):
+        pass
+    encoded = json.dumps(wire.encode(compute()))
+    try:
+        write_atomic(path, encoded)
+    except OSError:  # a grader that may not write there computes it again next time
+        pass
+    return wire.decode(json.loads(encoded))
+
+
 def compute(stem):
     """The reference's value of every call of a notebook's hidden tests, as plain data, and the
     CPU seconds each test's calls took: ``{test key: {"calls": {index: value}, "seconds": s}}``."""

@@ -23,6 +23,7 @@ from solutions import zermelos_problem as ref
 from ...testing.checks import failure
 from ...testing.compare import as_array
 from ...testing.spec import Call, Figure, Score, Test
+from ..expected import derived
 
 SETTINGS = [(10.0, 20, 1.0), (10.0, 20, 0.75), (10.0, 16, 1.0)]
 FEASIBLE = 1e-5      # violation of the dynamics and boundary conditions allowed
@@ -37,8 +38,10 @@ def _straight_line_guess(N):
     return np.concatenate([ref.M * s, ref.l * s, np.full(N, 0.7)])
 
 
-# The reference's work, done once here rather than inside a check's time budget (0.15 s).
-_LOOSENED_OPTIMUM = {setting: ref.loosened_optimal_cost(*setting, SLACK) for setting in SETTINGS}
+# The reference's work, done once per grader version (kept in the image) rather than inside a
+# check's time budget (0.15 s).
+_LOOSENED_OPTIMUM = dict(zip(SETTINGS, derived(
+    "zermelos_problem.loosened_optimum", lambda: [ref.loosened_optimal_cost(*setting, SLACK) for setting in SETTINGS])))
 
 
 def _grade_trajectory(x, y, u, setting, optimum, start=None):
@@ -128,10 +131,11 @@ def _with_settings(outcome, settings, starts):
 
 # The optimum the default guess reaches for (10, 20, 0.75) and its mirror image, the other optimum;
 # and the solution for u_max = 1, a warm start across a changed problem as in the course's notebook.
-_U_DEFAULT = ref.zermelo_direct_collocation(*SETTINGS[1], verbose=False)[2]
+_U_DEFAULT, _WIDE = derived("zermelos_problem.warm_starts", lambda: [
+    ref.zermelo_direct_collocation(*SETTINGS[1], verbose=False)[2],
+    np.concatenate(ref.zermelo_direct_collocation(*SETTINGS[0], verbose=False))])
 _U_MIRROR = _U_DEFAULT[::-1].copy()
 _MIRROR = np.concatenate([*ref.euler_rollout(_U_MIRROR, SETTINGS[1][0]), _U_MIRROR])
-_WIDE = np.concatenate(ref.zermelo_direct_collocation(*SETTINGS[0], verbose=False))
 
 TESTS = (
     _solver_test("zermelo_direct_collocation", "solve",
