@@ -210,3 +210,53 @@ def test_check_works_inside_a_notebook_of_the_release(release, tmp_path):
     assert f"from {student}" in text, text
     assert text.count("[ok]") == len(public_checks(notebook.stem)) and "FAIL" not in text, text
     assert "(worth 6 points in grading)" in text  # extremal_curve's, from the release's points table
+
+
+FAKE_PYTHON = """#!/bin/bash
+case "$1" in
+    -c) exit {fits} ;;                 # setup.sh's test: a supported version with venv and ensurepip
+    --version) echo "Python {version}" ;;
+    *) exit 3 ;;                       # making the venv: the selection is over, stop there
+esac
+"""
+#: apt-get that installs a fake python3.11 when asked for it (Ubuntu 22.04's way), nothing else.
+FAKE_APT = """#!/bin/bash
+echo "$*" >> "$(dirname "$0")/apt.log"
+if [[ "$*" == *"python3.11-venv"* ]]; then
+    printf '%s' "$PYTHON311" > "$(dirname "$0")/python3.11"; chmod +x "$(dirname "$0")/python3.11"
+fi
+"""
+
+
+@pytest.mark.parametrize("pythons, apt, chosen", [
+    ({"python3": ("3.12.3", True)}, False, "python3"),                                 # Ubuntu 24.04
+    ({"python3": ("3.10.12", False), "python3.13": ("3.13.1", True)}, False, "python3.13"),
+    ({"python3": ("3.10.12", False)}, True, "python3.11"),                              # Ubuntu 22.04: apt
+    ({"python3": ("3.14.0", False)}, False, None),                                     # none: says what it needs
+], ids=["image-python3", "newest-supported", "apt-python3.11", "none"])
+def test_setup_sh_takes_a_supported_python(tmp_path, pythons, apt, chosen):
+    archive = tmp_path / "autograder.zip"
+    build_gradescope_zip(archive)
+    with zipfile.ZipFile(archive) as z:
+        setup = z.read("setup.sh").decode()
+    (tmp_path / "source").mkdir()
+    (tmp_path / "source" / "setup.sh").write_text(setup)
+    fake_bin = tmp_path / "bin"
+    fake_bin.mkdir()
+    for tool in ("dirname", "bash", "chmod"):
+        (fake_bin / tool).symlink_to(shutil.which(tool))
+    for name, (version, fits) in pythons.items():
+        (fake_bin / name).write_text(FAKE_PYTHON.format(fits=0 if fits else 1, version=version))
+        (fake_bin / name).chmod(0o755)
+    if apt:
+        (fake_bin / "apt-get").write_text(FAKE_APT)
+        (fake_bin / "apt-get").chmod(0o755)
+    run = subprocess.run([str(fake_bin / "bash"), str(tmp_path / "source" / "setup.sh")], capture_output=True,
+                         text=True, timeout=60, env={"PATH": str(fake_bin), "AUTOGRADER_VENV": str(tmp_path / "venv"),
+                                                     "PYTHON311": FAKE_PYTHON.format(fits=0, version="3.11.0")})
+    assert run.returncode != 0  # the fakes make no venv
+    if chosen is None:
+        assert "needs Python 3.11, 3.12 or 3.13 with its venv module" in run.stderr and "3.14.0" in run.stderr
+    else:
+        version = pythons.get(chosen, ("3.11.0",))[0]
+        assert f"setup.sh: Python {version} at {fake_bin / chosen}, packages into {tmp_path / 'venv'}" in run.stdout
