@@ -41,9 +41,10 @@ from ..catalog import CH02, REPO_ROOT
 from ..notebooks.source import global_reads
 
 HERE = Path(__file__).resolve().parent
-#: Memory (PSS: a page shared by n processes counts 1/n in each) a worker and its children may use. Correct JAX
-#: shooting code needs 500-700 MB while it compiles; grading the reference submission peaks
-#: near 570 MB for the whole process tree (bench/benchmark.py).
+#: Memory a worker and its children may hold: their PSS (a page shared by n processes counts 1/n
+#: in each) and what their tmpfs mounts hold. Correct JAX shooting code peaks at 357 MB while it
+#: compiles (the full-marks example, in the Gradescope stand-in); Gradescope's runs set a limit
+#: from the container's memory instead (autograder/grade/gradescope.py).
 MEMORY_MB = 1000
 #: How often (seconds) the watchdog looks at a worker's process tree.
 WATCH_PERIOD = 0.1
@@ -618,8 +619,9 @@ class Sandbox:
     ----------
     load_timeout : float
         Seconds of CPU time a child may take to load the student's definitions.
-    memory_mb : float
-        Memory (PSS) a child and all its processes may use together.
+    memory_mb : int
+        Memory a child and all its processes may hold together (PSS and their tmpfs
+        mounts, whole MB: their address space is limited to four times as much).
     seed_cache : pathlib.Path, optional
         A folder of compiled programs copied into the cache first.
     """
