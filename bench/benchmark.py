@@ -6,8 +6,9 @@ Prints, for one complete (solved) submission:
      next to executing its five notebooks with `jupyter nbconvert --execute` (the floor of
      notebook-running graders);
   2. the same of Gradescope's `run_autograder` on it in a fresh container of the image that
-     the zip's setup.sh built (tests/gradescope/container.py: built once, kept in
-     build/gradescope-image/; needs root and debootstrap, else the row says why it is missing);
+     the zip's setup.sh built, with its CPU time split by role (grader, zygote, workers)
+     (tests/gradescope/container.py: built once, kept in build/gradescope-image/; needs root
+     and debootstrap, else the row says why it is missing);
   3. wall time of grading 16 copies with --jobs 1 and with --jobs 2;
   4. peak memory (PSS, and RSS) of the whole process tree while grading one submission.
 
@@ -47,11 +48,12 @@ def run(command, env=None):
 
 
 def fresh_container(image, submission, scratch):
-    """run_autograder on a submission folder in a fresh container of ``image``: (wall, CPU, peak PSS)."""
+    """run_autograder on a submission folder in a fresh container of ``image``: (wall, CPU, peak PSS,
+    CPU split by role)."""
     graded = container.grade(image, {p.name: p.read_bytes() for p in submission.iterdir()}, scratch)
     if graded.document["score"] != 100:
         raise SystemExit(f"the solved submission scored {graded.document['score']} in the container")
-    return graded.seconds, graded.cpu_seconds, graded.peak_pss_mb
+    return graded.seconds, graded.cpu_seconds, graded.peak_pss_mb, graded.cpu_split
 
 
 def main():
@@ -76,8 +78,8 @@ def main():
         nbconvert = [PYTHON, "-m", "jupyter", "nbconvert", "--execute", "--to", "notebook",
                      "--output-dir", str(work / "executed"), *notebooks]
         baseline, baseline_cpu, _, _ = run(nbconvert, env={"MPLBACKEND": "Agg"})
-        gradescope, gradescope_cpu, gradescope_pss = (
-            fresh_container(image, one, work / "container") if image else (0, 0, 0))
+        gradescope, gradescope_cpu, gradescope_pss, split = (
+            fresh_container(image, one, work / "container") if image else (0, 0, 0, {}))
         grade = [PYTHON, "-m", "autograder", "grade"]
         single, single_cpu, pss, rss = run([*grade, str(one.parent), "--out", str(work / "out1"), "--jobs", "1"])
         serial, *_ = run([*grade, str(many), "--out", str(work / "out16a"), "--jobs", "1"])
@@ -93,7 +95,9 @@ def main():
          f"({single_cpu / baseline_cpu:.2f} x)"),
         ("one submission on a fresh Gradescope container (run_autograder, setup.sh's image)",
          *((f"{gradescope:.1f} s", f"{gradescope / baseline:.2f} x baseline (target <= 0.3); CPU "
-            f"{gradescope_cpu:.1f} s ({gradescope_cpu / baseline_cpu:.2f} x); peak PSS {gradescope_pss:.0f} MB")
+            f"{gradescope_cpu:.1f} s ({gradescope_cpu / baseline_cpu:.2f} x: "
+            + ", ".join(f"{role} {seconds:.1f}" for role, seconds in split.items())
+            + f"); peak PSS {gradescope_pss:.0f} MB")
            if image else ("-", f"not measured: {missing}"))),
         (f"{COPIES} submissions, --jobs 1", f"{serial:.1f} s", ""),
         (f"{COPIES} submissions, --jobs 2", f"{parallel:.1f} s",

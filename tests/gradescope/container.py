@@ -201,6 +201,18 @@ class TreeSampler(threading.Thread):
         """(PSS, RSS) peaks of the tree in MB."""
         return self.peak_pss_kb / 1024, self.peak_rss_kb / 1024
 
+    def cpu_split(self):
+        """CPU time by role, in s: ``grader``, ``zygote`` (the first sandbox process started),
+        ``workers`` (the zygote's children: keepers and workers, and what they started), ``other``."""
+        split = dict.fromkeys(("grader", "zygote", "workers", "other"), 0.0)
+        zygote = next((pid for pid, seen in self.processes.items() if "inside.py" in seen.command), None)
+        for pid, seconds in self.cpu.items():
+            command = self.processes[pid].command
+            role = ("zygote" if pid == zygote else "workers" if "inside.py" in command
+                    else "grader" if "-m autograder" in command else "other")
+            split[role] += seconds
+        return split
+
     def breakdown(self):
         """The processes at the PSS peak, largest first: one line each, PSS in MB and command."""
         return "\n".join(f"{pss / 1024:6.0f} MB  {command[:100]}" for pss, _, command in self.at_peak)
@@ -295,12 +307,14 @@ class Graded:
     """One submission graded in a fresh container.
 
     ``changed`` lists every file the run left in the container (paths relative to its
-    root, besides the submission), ``processes`` what ``TreeSampler`` saw of each process.
+    root, besides the submission), ``processes`` what ``TreeSampler`` saw of each process,
+    ``cpu_split`` its ``cpu_split()``.
     """
 
     document: dict
     seconds: float
     cpu_seconds: float
+    cpu_split: dict
     peak_pss_mb: float
     peak_rss_mb: float
     breakdown: str
@@ -344,7 +358,8 @@ def grade(image, files, scratch, timeout=600):
             raise RuntimeError(f"run_autograder failed ({run.returncode}):\n{output[-4000:]}")
         changed = sorted(p.relative_to(diff).as_posix() for p in diff.rglob("*")
                          if not p.is_dir() and not p.is_relative_to(submission))
-        return Graded(json.loads(results.read_text()), seconds, sampler.cpu_seconds, *sampler.peak_mb,
+        return Graded(json.loads(results.read_text()), seconds, sampler.cpu_seconds, sampler.cpu_split(),
+                      *sampler.peak_mb,
                       sampler.breakdown(),
                       sampler.processes, changed, output)
     finally:
