@@ -4,7 +4,8 @@ Prints, for one complete (solved) submission:
   1. wall time (and CPU time of the process tree: the steadier figure on a shared machine, and
      about half the wall time on Gradescope's half CPU) of `python -m autograder grade` on it,
      next to executing its five notebooks with `jupyter nbconvert --execute` (the floor of
-     notebook-running graders);
+     notebook-running graders; without the notebooks' self-check cells, which would run the
+     public checks inside the baseline);
   2. the same of Gradescope's `run_autograder` on it in a fresh container of the image that
      the zip's setup.sh built, with its CPU time split by role (grader, zygote, workers)
      (tests/gradescope/container.py: built once, kept in build/gradescope-image/; needs root
@@ -21,6 +22,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+import nbformat
 
 REPO = Path(__file__).resolve().parent.parent
 sys.path[:0] = [str(REPO), str(REPO / "tests" / "gradescope")]
@@ -45,6 +48,16 @@ def run(command, env=None):
     elapsed = time.perf_counter() - started
     sampler.join()
     return (elapsed, sampler.cpu_seconds, *sampler.peak_mb)
+
+
+def without_self_checks(path):
+    """Drop a notebook's self-check cells (``from check import check``): they run the public
+    checks in child processes, an autograder of their own inside the baseline, which measures
+    what the notebooks themselves compute."""
+    notebook = nbformat.read(path, as_version=4)
+    notebook.cells = [cell for cell in notebook.cells
+                      if not (cell.cell_type == "code" and "from check import check" in cell.source)]
+    nbformat.write(notebook, path)
 
 
 def fresh_container(image, submission, scratch):
@@ -75,6 +88,8 @@ def main():
         missing = container.unavailable()
         image = container.cached_image() if missing is None else None
         notebooks = [str(work / "solved" / nb.path) for nb in NOTEBOOKS]
+        for path in notebooks:
+            without_self_checks(path)  # graded as submitted: only the baseline's copies
         nbconvert = [PYTHON, "-m", "jupyter", "nbconvert", "--execute", "--to", "notebook",
                      "--output-dir", str(work / "executed"), *notebooks]
         baseline, baseline_cpu, _, _ = run(nbconvert, env={"MPLBACKEND": "Agg"})
