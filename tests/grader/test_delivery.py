@@ -14,6 +14,7 @@ import pytest
 from PIL import Image
 
 from autograder.assign.gradescope import build_gradescope_zip
+from autograder.grade.gradescope import BESIDE_WORKER_MB, WORKER_FLOOR_MB, container_memory_mb, worker_memory_mb
 from autograder.assign.release import build_student_release
 from autograder.assign.solved import solve_notebook
 from autograder.catalog import BY_STEM, NOTEBOOKS
@@ -56,6 +57,18 @@ def test_gradescope_zip_grades_a_simulated_autograder_tree(tmp_path):
     assert analytic and all(t["status"] == "passed" for t in analytic)
     others = [t for t in document["tests"] if not t["name"].startswith("analytic_problems::")]
     assert others and all("not submitted" in t["output"] for t in others)
+    memory = document["extra_data"]["memory"]
+    assert memory["worker_limit_mb"] == worker_memory_mb(container_memory_mb()) and memory["container_mb"] > 0
+    assert sorted(p.name for p in (root / "results").iterdir()) == ["results.json"]
+
+
+@pytest.mark.parametrize("container_mb, limit", [
+    (768, 768 - BESIDE_WORKER_MB),   # Gradescope's default: what the grader leaves
+    (512, WORKER_FLOOR_MB),          # too small: correct shooting code must still compile
+    (4096, MEMORY_MB)])              # large: the usual limit, as `grade` has it
+def test_gradescope_workers_get_what_the_container_leaves_beside_the_grader(container_mb, limit):
+    assert 768 - BESIDE_WORKER_MB > WORKER_FLOOR_MB
+    assert worker_memory_mb(container_mb) == limit
 
 
 @pytest.fixture(scope="module")
@@ -199,3 +212,53 @@ def test_check_works_inside_a_notebook_of_the_release(release, tmp_path):
     assert f"from {student}" in text, text
     assert text.count("[ok]") == len(public_checks(notebook)) and "FAIL" not in text, text
     assert "(worth 6 points in grading)" in text  # extremal_curve's, from the release's points table
+
+
+FAKE_PYTHON = """#!/bin/bash
+case "$1" in
+    -c) exit {fits} ;;                 # setup.sh's test: a supported version with venv and ensurepip
+    --version) echo "Python {version}" ;;
+    *) exit 3 ;;                       # making the venv: the selection is over, stop there
+esac
+"""
+#: apt-get that installs a fake python3.11 when asked for it (Ubuntu 22.04's way), nothing else.
+FAKE_APT = """#!/bin/bash
+echo "$*" >> "$(dirname "$0")/apt.log"
+if [[ "$*" == *"python3.11-venv"* ]]; then
+    printf '%s' "$PYTHON311" > "$(dirname "$0")/python3.11"; chmod +x "$(dirname "$0")/python3.11"
+fi
+"""
+
+
+@pytest.mark.parametrize("pythons, apt, chosen", [
+    ({"python3": ("3.12.3", True)}, False, "python3"),                                 # Ubuntu 24.04
+    ({"python3": ("3.10.12", False), "python3.13": ("3.13.1", True)}, False, "python3.13"),
+    ({"python3": ("3.10.12", False)}, True, "python3.11"),                              # Ubuntu 22.04: apt
+    ({"python3": ("3.14.0", False)}, False, None),                                     # none: says what it needs
+], ids=["image-python3", "newest-supported", "apt-python3.11", "none"])
+def test_setup_sh_takes_a_supported_python(tmp_path, pythons, apt, chosen):
+    archive = tmp_path / "autograder.zip"
+    build_gradescope_zip(archive)
+    with zipfile.ZipFile(archive) as z:
+        setup = z.read("setup.sh").decode()
+    (tmp_path / "source").mkdir()
+    (tmp_path / "source" / "setup.sh").write_text(setup)
+    fake_bin = tmp_path / "bin"
+    fake_bin.mkdir()
+    for tool in ("dirname", "bash", "chmod"):
+        (fake_bin / tool).symlink_to(shutil.which(tool))
+    for name, (version, fits) in pythons.items():
+        (fake_bin / name).write_text(FAKE_PYTHON.format(fits=0 if fits else 1, version=version))
+        (fake_bin / name).chmod(0o755)
+    if apt:
+        (fake_bin / "apt-get").write_text(FAKE_APT)
+        (fake_bin / "apt-get").chmod(0o755)
+    run = subprocess.run([str(fake_bin / "bash"), str(tmp_path / "source" / "setup.sh")], capture_output=True,
+                         text=True, timeout=60, env={"PATH": str(fake_bin), "AUTOGRADER_VENV": str(tmp_path / "venv"),
+                                                     "PYTHON311": FAKE_PYTHON.format(fits=0, version="3.11.0")})
+    assert run.returncode != 0  # the fakes make no venv
+    if chosen is None:
+        assert "needs Python 3.11, 3.12 or 3.13 with its venv module" in run.stderr and "3.14.0" in run.stderr
+    else:
+        version = pythons.get(chosen, ("3.11.0",))[0]
+        assert f"setup.sh: Python {version} at {fake_bin / chosen}, packages into {tmp_path / 'venv'}" in run.stdout
