@@ -11,10 +11,16 @@ gives a slightly lower cost). Dynamics and boundary conditions stay strict.
 
 Warm starts are graded on whether the solver starts where it is told: the
 problem for (10, 20, 0.75) has two optima, mirror images (u_i -> u_{N-1-i}),
-0.26 apart. Started at the one the default guess does not reach, a correct
-solver stays there (measured: within 2e-5 for SLSQP and trust-constr, in
-collocation, shooting and a u = u_max sin(w) parametrisation; 5.1e-3 with the
-course's 1e-3 loosening); one that ignores its guess returns the other.
+0.26 apart. Started near the one the default guess does not reach, a correct
+solver ends there (measured: within 1e-5 for SLSQP and trust-constr, in
+collocation and shooting; 1.5e-4 for the alternative's SLSQP without gradients,
+5.3e-3 with the course's 1e-3 loosening); one that ignores its guess returns the other.
+
+No argument of any call is an answer: the worker keeps whatever it likes between
+cases and batches, so an optimum among the inputs (a warm start) would answer the
+call it belongs to, or another test's, for a student who returns it. The warm starts
+are optima moved by ``NUDGE`` (within the bounds), the states their Euler rollout,
+which misses the target: returned unchanged, they are not feasible.
 """
 import numpy as np
 
@@ -28,7 +34,19 @@ SETTINGS = [(10.0, 20, 1.0), (10.0, 20, 0.75), (10.0, 16, 1.0)]
 FEASIBLE = 1e-5      # violation of the dynamics and boundary conditions allowed
 SLACK = 1e-3         # violation of the state and control bounds allowed (the course's eps)
 OPTIMAL = 1e-3       # relative excess cost allowed over the optimum
-STAYS = 5e-2         # how far from an optimal warm start a solver may end (10 x the widest correct one)
+STAYS = 5e-2         # how far from the optimum by its warm start a solver may end (10 x the widest correct one)
+NUDGE = 3e-2         # how far a warm start is from an optimum (the alternatives converge from 0.05, not from 0.1)
+
+
+def _near(u, u_max):
+    """Controls ``NUDGE`` away from ``u`` (kept that far inside the bounds): a warm start, not an answer."""
+    nudged = u + NUDGE * np.cos(2.4 * np.arange(len(u)) + 0.5)
+    return np.clip(nudged, NUDGE - u_max, u_max - NUDGE)
+
+
+def _collocation_guess(u, t_f):
+    """A collocation warm start ``z0`` from controls: their Euler rollout's states, then the controls."""
+    return np.concatenate([*ref.euler_rollout(u, t_f), u])
 
 
 def _straight_line_guess(N):
@@ -43,7 +61,7 @@ _LOOSENED_OPTIMUM = {setting: ref.loosened_optimal_cost(*setting, SLACK) for set
 
 def _grade_trajectory(x, y, u, setting, optimum, start=None):
     """Fraction and message for one trajectory: feasible (half), then optimal (all) and, when
-    started at an optimal guess ``start`` (controls), still there."""
+    started near an optimum, at that optimum ``start`` (controls)."""
     t_f, N, u_max = setting
     if x.shape != (N + 1,) or y.shape != (N + 1,) or u.shape != (N,):
         return 0.0, f"expected x, y of shape ({N + 1},) and u of shape ({N},)"
@@ -66,15 +84,15 @@ def _grade_trajectory(x, y, u, setting, optimum, start=None):
     if start is not None:
         moved = float(np.max(np.abs(u - start)))
         if moved > STAYS:
-            return 0.0, (f"started at an optimal initial guess, your solver ended {moved:.2g} away from it "
+            return 0.0, (f"started near an optimum, your solver ended {moved:.2g} away from it "
                          "(at another optimum): is the initial guess you were given used?")
     return 1.0, note
 
 
 def _check_all(trajectory):
     """A check scoring each call's trajectory: half for feasibility, half for optimality (the
-    reference's solution of the same call gives the optimal cost); a call started at an optimal
-    guess (``outcome.test_starts``) also has to stay there."""
+    reference's solution of the same call gives the optimal cost); a call started near an optimum
+    (``outcome.test_starts``) also has to end there."""
     def check(outcome):
         fractions, messages = [], []
         for i, (setting, start) in enumerate(zip(outcome.test_settings, outcome.test_starts)):
@@ -111,7 +129,7 @@ def _shooting(value, setting):
 
 def _solver_test(function, name, what, points, settings, trajectory, warms=None):
     """A test solving each setting; ``warms`` gives per call the warm-start keyword and, when the
-    guess is an optimum the solver must stay at, its controls."""
+    guess is near an optimum the solver must end at, that optimum's controls."""
     warms = warms or [({}, None)] * len(settings)
     calls = tuple(Call(function, setting, {"verbose": False, **kwargs})
                   for setting, (kwargs, _) in zip(settings, warms))
@@ -126,12 +144,14 @@ def _with_settings(outcome, settings, starts):
     return outcome
 
 
-# The optimum the default guess reaches for (10, 20, 0.75) and its mirror image, the other optimum;
-# and the solution for u_max = 1, a warm start across a changed problem as in the course's notebook.
+# The optimum the default guess reaches for (10, 20, 0.75) and its mirror image, the other optimum
+# (the check's, never sent); warm starts near the mirror image, and near the solution for
+# u_max = 1 (across a changed problem, as in the course's notebook).
 _U_DEFAULT = ref.zermelo_direct_collocation(*SETTINGS[1], verbose=False)[2]
 _U_MIRROR = _U_DEFAULT[::-1].copy()
-_MIRROR = np.concatenate([*ref.euler_rollout(_U_MIRROR, SETTINGS[1][0]), _U_MIRROR])
-_WIDE = np.concatenate(ref.zermelo_direct_collocation(*SETTINGS[0], verbose=False))
+_NEAR_MIRROR = _near(_U_MIRROR, SETTINGS[1][2])
+_NEAR_WIDE = _collocation_guess(_near(ref.zermelo_direct_collocation(*SETTINGS[0], verbose=False)[2], 1.0),
+                                SETTINGS[0][0])
 
 TESTS = (
     _solver_test("zermelo_direct_collocation", "solve",
@@ -139,22 +159,22 @@ TESTS = (
                  "feasible (Euler dynamics, boundary conditions, bounds) and optimal.", 6,
                  SETTINGS, _collocation),
     _solver_test("zermelo_direct_collocation", "warm_start",
-                 "Direct collocation for (10, 20, 0.75) from given initial guesses z0: from the solution for "
-                 "u_max = 1 and from a straight line it reaches a feasible optimum; from an optimum (the "
-                 "mirror image of the one the default guess reaches) it stays there.", 3,
+                 "Direct collocation for (10, 20, 0.75) from given initial guesses z0: from near the solution "
+                 "for u_max = 1 and from a straight line it reaches a feasible optimum; from near an optimum "
+                 "(the mirror image of the one the default guess reaches) it ends there.", 3,
                  SETTINGS[1:2] * 3, _collocation,
-                 [({"z0": _WIDE}, None), ({"z0": _straight_line_guess(SETTINGS[1][1])}, None),
-                  ({"z0": _MIRROR}, _U_MIRROR)]),
+                 [({"z0": _NEAR_WIDE}, None), ({"z0": _straight_line_guess(SETTINGS[1][1])}, None),
+                  ({"z0": _collocation_guess(_NEAR_MIRROR, SETTINGS[1][0])}, _U_MIRROR)]),
     _solver_test("zermelo_direct_shooting", "solve",
                  "Direct shooting for (t_f, N, u_max) = (10, 20, 1), (10, 20, 0.75) and (10, 16, 1): "
                  "the Euler rollout of your controls is feasible and optimal.", 6,
                  SETTINGS, _shooting),
     _solver_test("zermelo_direct_shooting", "warm_start",
                  "Direct shooting for (10, 20, 0.75) from given initial guesses u0: from constant headings "
-                 "it reaches a feasible optimum; from an optimum (the mirror image of the one the default "
-                 "guess reaches) it stays there.", 3,
+                 "it reaches a feasible optimum; from near an optimum (the mirror image of the one the "
+                 "default guess reaches) it ends there.", 3,
                  SETTINGS[1:2] * 2, _shooting,
-                 [({"u0": np.full(SETTINGS[1][1], 0.5)}, None), ({"u0": _U_MIRROR}, _U_MIRROR)]),
+                 [({"u0": np.full(SETTINGS[1][1], 0.5)}, None), ({"u0": _NEAR_MIRROR}, _U_MIRROR)]),
 )
 
 
