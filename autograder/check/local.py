@@ -18,8 +18,7 @@ import threading
 from pathlib import Path
 
 from ..sandbox import messages, wire
-from ..sandbox.batches import (COMPILATION_ENVIRONMENT, OUTPUT_KEPT, Connection, backstop, run_all,
-                                serve_batches)
+from ..sandbox.batches import COMPILATION_ENVIRONMENT, OUTPUT_KEPT, Connection, run_all, serve_batches, waiting
 
 CHILD = Path(__file__).resolve().parent / "child.py"
 
@@ -39,11 +38,12 @@ class _Reader(threading.Thread):
             if not line:
                 return
 
-    def next(self, limit):
+    def next(self, limit, until):
+        seconds, timeout = waiting(limit, until)
         try:
-            line = self.lines.get(timeout=backstop(limit))
+            line = self.lines.get(timeout=seconds)
         except queue.Empty:
-            raise TimeoutError from None
+            raise timeout from None
         if line is None:
             raise EOFError
         if not line.endswith(b"\n"):
@@ -96,9 +96,10 @@ class LocalRunner:
         -------
         list of BatchResult
         """
-        return run_all(batches, lambda position, results: self._run_from(position, student, batches, results))
+        return run_all(batches, lambda position, results, until: self._run_from(position, student, batches,
+                                                                                 results, until))
 
-    def _run_from(self, position, student, batches, results):
+    def _run_from(self, position, student, batches, results, until):
         # JAX computes as in grading: 64-bit, on the CPU (the notebooks' own jax.config calls are
         # module-level statements, which are not run).
         env = {**os.environ, **COMPILATION_ENVIRONMENT, "MPLBACKEND": "Agg", "PYTHONDONTWRITEBYTECODE": "1",
@@ -114,15 +115,15 @@ class LocalRunner:
             except OSError:  # the child has ended: reading its results says how
                 pass
 
-        def batch_message(spec, cases):
+        def batch_message(spec, count):
             assert not (spec["reference"] or spec["from_reference"] or spec["given"]), "no reference here"
-            return messages.batch(cases)
+            return messages.batch(count)
 
         send(messages.setup(student))
         try:
             return serve_batches(position, batches, results,
-                                 Connection(batch_message, send, reader.next, lambda: None, output.text),
-                                 self.load_timeout, memory_mb=0)
+                                 Connection(batch_message, send, reader.next, lambda until: None, output.text),
+                                 self.load_timeout, memory_mb=0, until=until)
         finally:
             process.kill()
             process.wait()

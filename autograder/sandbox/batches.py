@@ -9,6 +9,7 @@ self-check (``autograder/check/local.py``, on any system: standard library,
 with the settings such a process computes with.
 """
 import signal
+import time
 from dataclasses import dataclass, field
 
 from . import messages, wire
@@ -30,6 +31,10 @@ OUTPUT_KEPT = 8 << 10
 #: (seconds), before it is stopped as sleeping or blocked: a slow machine, or a neighbour
 #: using the CPU, must not fail a correct submission.
 WALL_FACTOR, WALL_MARGIN = 3.0, 10.0
+#: Wall-clock seconds all the loads, calls and waits of one run of batches (a notebook's tests)
+#: may take together: the reference's slowest notebook (the unicycle's) takes about 15 s of
+#: calls, and each wait's own backstop bounds a sleeping student only per wait (hours, summed).
+NOTEBOOK_WALL = 600.0
 
 
 @dataclass
@@ -85,6 +90,10 @@ class CpuTimeExceeded(TimeoutError):
     """The worker's processes used more CPU time than the call's limit (and were stopped)."""
 
 
+class NotebookTimeExceeded(TimeoutError):
+    """The notebook's total wall-clock time (``NOTEBOOK_WALL``) ran out during the wait."""
+
+
 class WallTimeExceeded(TimeoutError):
     """The call waited past the wall-clock backstop (sleeping or blocked) and was stopped."""
 
@@ -106,6 +115,20 @@ def backstop(cpu_seconds):
     return WALL_FACTOR * cpu_seconds + WALL_MARGIN
 
 
+def waiting(cpu_seconds, until, extra=0.0):
+    """How long a wait may last, and what to raise when it does: its backstop (plus ``extra``
+    seconds) or, when that comes first, the notebook's deadline ``until`` (``time.monotonic``).
+
+    Returns
+    -------
+    seconds : float
+    timeout : type
+        ``TimeoutError``, or :class:`NotebookTimeExceeded`.
+    """
+    wait, left = backstop(cpu_seconds) + extra, until - time.monotonic()
+    return (max(left, 0.0), NotebookTimeExceeded) if left < wait else (wait, TimeoutError)
+
+
 @dataclass
 class Connection:
     """What the batch loop needs of a running worker, however it was started.
@@ -113,14 +136,17 @@ class Connection:
     Parameters
     ----------
     batch_message : callable
-        ``batch_message(spec, cases)``: the line (:func:`messages.batch`) that starts a batch with these cases.
+        ``batch_message(spec, count)``: the line (:func:`messages.batch`) that starts a batch of
+        ``count`` cases.
     send : callable
         Sends a line to the worker.
     next : callable
-        ``next(limit)``: the worker's next message (:func:`messages.read`), awaited under a time
-        limit; raises one of ``FAULTS``.
+        ``next(limit, until)``: the worker's next message (:func:`messages.read`), awaited under a
+        time limit and no later than the deadline ``until`` (see :func:`waiting`); raises one of
+        ``FAULTS``.
     started : callable
-        Waits until the worker has started; raises one of ``FAULTS`` when it never does.
+        ``started(until)``: waits until the worker has started; raises one of ``FAULTS`` when it
+        never does.
     output : callable
         What the worker has printed so far.
     """
@@ -133,14 +159,16 @@ class Connection:
 
 
 def run_all(batches, run_from):
-    """Run every batch, a fresh worker taking over after each fault.
+    """Run every batch, a fresh worker taking over after each fault, within ``NOTEBOOK_WALL``
+    seconds in all: once they have passed, every case not yet run is a time-out.
 
     Parameters
     ----------
     batches : list of dict
     run_from : callable
-        ``run_from(position, results)``: runs from case ``position = (batch, case)`` in a new
-        worker, filling ``results``; returns where the next worker goes on.
+        ``run_from(position, results, until)``: runs from case ``position = (batch, case)`` in a
+        new worker, filling ``results``, until the deadline ``until`` (``time.monotonic``);
+        returns where the next worker goes on.
 
     Returns
     -------
@@ -148,13 +176,20 @@ def run_all(batches, run_from):
         One per batch.
     """
     results = [BatchResult() for _ in batches]
+    until = time.monotonic() + NOTEBOOK_WALL
     position = (0, 0)
     while position[0] < len(batches):
-        position = run_from(position, results)
+        if time.monotonic() >= until:
+            late = CallResult("timeout", message=f"not run: {_notebook_limit()} had passed")
+            for batch in range(position[0], len(batches)):
+                cases = batches[batch]["cases"][position[1] if batch == position[0] else 0:]
+                results[batch].cases.extend(_finish_case([], case, late) for case in cases)
+            break
+        position = run_from(position, results, until)
     return results
 
 
-def serve_batches(position, batches, results, connection, load_timeout, memory_mb):
+def serve_batches(position, batches, results, connection, load_timeout, memory_mb, until):
     """Run batches from case ``position = (batch, case)`` through one worker, until the batches
     end or a fault stops the worker (which costs the case it happens in).
 
@@ -170,6 +205,8 @@ def serve_batches(position, batches, results, connection, load_timeout, memory_m
         CPU seconds the worker may take to load the student's definitions.
     memory_mb : float
         The memory limit, for the messages (0 where there is none).
+    until : float
+        The notebook's deadline (``time.monotonic``): no wait goes on past it.
 
     Returns
     -------
@@ -180,15 +217,16 @@ def serve_batches(position, batches, results, connection, load_timeout, memory_m
     for batch in range(batch, len(batches)):
         spec, result = batches[batch], results[batch]
         cases = spec["cases"]
-        connection.send(connection.batch_message(spec, cases[start:]))
+        connection.send(connection.batch_message(spec, len(cases) - start))
         try:
-            connection.started()
-        except FAULTS:
-            result.cases.extend(_finish_case([], case, CallResult("crashed", message=INTERNAL))
-                                for case in cases[start:])
+            connection.started(until)
+        except FAULTS as exc:
+            failed = (_failure(exc, 0, "starting", memory_mb) if isinstance(exc, NotebookTimeExceeded)
+                      else CallResult("crashed", message=INTERNAL))
+            result.cases.extend(_finish_case([], case, failed) for case in cases[start:])
             return batch + 1, 0
         try:
-            problems = messages.expect(connection.next(load_timeout), "loaded")["problems"]
+            problems = messages.expect(connection.next(load_timeout, until), "loaded")["problems"]
         except FAULTS as exc:
             # Loading is shared by every case of a batch: when it fails, they all fail.
             failed = _failure(exc, load_timeout, "loading your definitions", memory_mb, connection.output())
@@ -200,9 +238,11 @@ def serve_batches(position, batches, results, connection, load_timeout, memory_m
         try:
             for index in range(start, len(cases)):
                 calls = []
+                connection.send(messages.case(cases[index]))  # only now: see messages
                 for _ in cases[index]["calls"]:
-                    calls.append(_call_result(messages.expect(connection.next(cases[index]["timeout"]), "result")))
-                messages.expect(connection.next(5), "case_done")
+                    calls.append(_call_result(messages.expect(connection.next(cases[index]["timeout"], until),
+                                                              "result")))
+                messages.expect(connection.next(5, until), "case_done")
                 result.cases.append(calls)
         except FAULTS as exc:
             failed = _failure(exc, cases[index]["timeout"], "this call", memory_mb, connection.output())
@@ -264,6 +304,8 @@ def _failure(exc, limit, during, memory_mb, output=""):
     -------
     CallResult
     """
+    if isinstance(exc, NotebookTimeExceeded):
+        return CallResult("timeout", message=f"{during} was stopped: {_notebook_limit()} had passed")
     if isinstance(exc, MemoryExceeded):
         return CallResult("memory", message=f"{during} stopped: memory limit exceeded ({memory_mb:g} MB)")
     if isinstance(exc, CpuTimeExceeded):
@@ -288,6 +330,10 @@ def _failure(exc, limit, during, memory_mb, output=""):
     if isinstance(exc, wire.DecodeError):
         return CallResult("crashed", message=f"the worker sent something that is not a result: {exc}")
     return CallResult("crashed", message="the worker sent something that is not a result")
+
+
+def _notebook_limit():
+    return f"the notebook's total time limit ({NOTEBOOK_WALL:g} s of wall-clock time for all its tests)"
 
 
 def _finish_case(calls, case, failed):

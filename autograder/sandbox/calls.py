@@ -19,41 +19,55 @@ _FAILED = object()
 
 
 def serve(student_chunks, stream, send):
-    """Run batches read one JSON line at a time from ``stream``: the grader sends the next one
-    (and the reference code it needs, compiled) only when the previous one is done.
+    """Run batches read one JSON line at a time from ``stream``: the grader sends the next batch
+    (and the reference code it needs, compiled) only when the previous one is done, and each
+    case of a batch only when the previous case is.
 
     Parameters
     ----------
     student_chunks : list of dict
         The student's chunks (``cell``, ``line``, ``names``, ``source``), loaded afresh per batch.
     stream : binary file
-        ``batch`` messages (:mod:`messages`), one a line.
+        A ``batch`` message (:mod:`messages`), then its ``case`` messages, one a line; and so on.
     send : callable
         Sends one message's line (bytes).
 
     Raises
     ------
     wire.DecodeError
-        When a line is not a ``batch`` message (a fault of the grader's).
+        When a line is not the message due (a fault of the grader's).
     """
     reference = {"__name__": "reference"}
     settings = process_settings()
     while True:
-        line = stream.readline()
-        if not line:
+        begun = begin_batch(stream, student_chunks, reference, settings)
+        if begun is None:
             break
-        restore(settings)  # what one batch's calls changed there, the next batch does not inherit
-        group = messages.read_graders("batch", line)
-        del line
-        load(group.pop("reference"), reference, "<reference>")
-        student = {"__name__": "__main__"}  # afresh: names taken from the reference before are the student's again
-        problems = load(student_chunks, student, "<cell {cell}>")
-        for name in group["from_reference"]:
-            if name in reference:
-                student[name] = reference[name]
-        load_given(group, student)
+        student, count, problems = begun
         send(messages.loaded(problems))
-        run_cases(group["cases"], student, send)
+        for _ in range(count):
+            # Only the calls stay: the student's code can reach nothing else of the line.
+            run_case(messages.read_graders("case", stream.readline())["calls"], student, send)
+
+
+def begin_batch(stream, student_chunks, reference, settings):
+    """Read a batch's header and load its code: the student's namespace, its number of cases and
+    the loading's problems, or None at the end of the stream. The header (the trusted code it
+    carries) is gone once this returns: no frame the student's calls can walk up to holds it."""
+    line = stream.readline()
+    if not line:
+        return None
+    restore(settings)  # what one batch's calls changed there, the next batch does not inherit
+    header = messages.read_graders("batch", line)
+    del line
+    load(header.pop("reference"), reference, "<reference>")
+    student = {"__name__": "__main__"}  # afresh: names taken from the reference before are the student's again
+    problems = load(student_chunks, student, "<cell {cell}>")
+    for name in header["from_reference"]:
+        if name in reference:
+            student[name] = reference[name]
+    load_given(header, student)
+    return student, header["cases"], problems
 
 
 def describe(exc):
@@ -149,27 +163,26 @@ def restore(settings):
                     pass
 
 
-def run_cases(cases, student, send):
-    """Run the calls of each case, sending one message per call and one at the end of each case."""
-    for case in cases:
-        results = []
-        for call in case["calls"]:
-            function = student.get(call["function"])
-            if not callable(function):
-                send(messages.missing())
-                results.append(_FAILED)
-                continue
-            try:
-                args = [resolve(a, results) for a in call["args"]]
-                kwargs = {k: resolve(v, results) for k, v in call.get("kwargs", {}).items()}
-                value = function(*args, **kwargs)
-                line = messages.result(value)  # before the value counts as a result: encoding it may fail
-                results.append(value)
-                send(line)
-            except Skipped:
-                results.append(_FAILED)
-                send(messages.skipped())
-            except BaseException as exc:
-                results.append(_FAILED)
-                send(messages.error(describe(exc), student_frame(exc)))
-        send(messages.case_done())
+def run_case(calls, student, send):
+    """Run the calls of one case, sending one message per call and one at the end."""
+    results = []
+    for call in calls:
+        function = student.get(call["function"])
+        if not callable(function):
+            send(messages.missing())
+            results.append(_FAILED)
+            continue
+        try:
+            args = [resolve(a, results) for a in call["args"]]
+            kwargs = {k: resolve(v, results) for k, v in call.get("kwargs", {}).items()}
+            value = function(*args, **kwargs)
+            line = messages.result(value)  # before the value counts as a result: encoding it may fail
+            results.append(value)
+            send(line)
+        except Skipped:
+            results.append(_FAILED)
+            send(messages.skipped())
+        except BaseException as exc:
+            results.append(_FAILED)
+            send(messages.error(describe(exc), student_frame(exc)))
+    send(messages.case_done())

@@ -1,9 +1,12 @@
 """The messages between the grader and a process that runs student code, defined once.
 
 The grader sends a worker one ``setup`` (the student's chunks, where it works, its
-limits), then one ``batch`` at a time (cases of calls, the trusted code they need);
-the worker (and its keeper) answer with ``started``, ``loaded``, one ``result`` per
-call, ``case_done`` after each case, and ``ended`` when the worker ended early.
+limits), then one ``batch`` at a time (how many cases follow, the trusted code they
+need) and that batch's cases, one ``case`` (its calls) at a time: the next only
+after the worker's ``case_done``, so that the worker never holds the arguments of a
+case it has not reached (a later case's input may be an earlier one's answer). The
+worker (and its keeper) answer with ``started``, ``loaded``, one ``result`` per call,
+``case_done`` after each case, and ``ended`` when the worker ended early.
 :data:`TO_WORKER` and :data:`FROM_WORKER` give each message's fields and their types.
 
 Senders build messages with the constructors here, each returning the JSON line
@@ -29,14 +32,16 @@ STUDENT_CHUNK = {**_CHUNK, "line": int, "source": str}
 COMPILED_CHUNK = {**_CHUNK, "code": str}
 #: An argument is ``wire``-encoded data, or ``{"result_of": k, "item": [i, ...]}``.
 CALL = {"function": str, "args": [object], "kwargs?": {str: object}}
+#: A case as the grader holds it: its calls, and their CPU time limit (which stays with the grader).
 CASE = {"calls": [CALL], "timeout": NUMBER}
 PROBLEM = {"names": [str], "type": str, "message": str}
 
 TO_WORKER = {
     "setup": {"student": [STUDENT_CHUNK], "workdir": (str, None), "jax_cache": (str, None),
               "seed": (str, None), "memory_mb": (int, float, None)},
-    "batch": {"cases": [CASE], "reference": [COMPILED_CHUNK], "from_reference": [str],
+    "batch": {"cases": int, "reference": [COMPILED_CHUNK], "from_reference": [str],
               "given": [COMPILED_CHUNK], "given_reads": [str], "given_exports": [str]},
+    "case": {"calls": [CALL]},
 }
 
 #: Keyed by event and, for a result, its status.
@@ -75,13 +80,13 @@ def setup(student, workdir=None, jax_cache=None, seed=None, memory_mb=None):
                            "memory_mb": memory_mb})
 
 
-def batch(cases, reference=(), from_reference=(), given=(), given_reads=(), given_exports=()):
-    """The line that starts a batch.
+def batch(count, reference=(), from_reference=(), given=(), given_reads=(), given_exports=()):
+    """The line that starts a batch: its trusted code, and how many ``case`` lines follow.
 
     Parameters
     ----------
-    cases : list of dict
-        Each ``{"calls": [...], "timeout": seconds}`` (see :data:`CASE`).
+    count : int
+        The number of cases the grader sends next, each with :func:`case`.
     reference, given : list of dict
         Compiled chunks (see :data:`COMPILED_CHUNK`) for the reference namespace and for
         the given code's own namespace.
@@ -94,9 +99,25 @@ def batch(cases, reference=(), from_reference=(), given=(), given_reads=(), give
     -------
     bytes
     """
-    return _line("batch", {"cases": list(cases), "reference": list(reference),
+    return _line("batch", {"cases": count, "reference": list(reference),
                            "from_reference": list(from_reference), "given": list(given),
                            "given_reads": list(given_reads), "given_exports": list(given_exports)})
+
+
+def case(spec):
+    """The line of one case of a batch: its calls, sent after the previous case's ``case_done``.
+
+    Parameters
+    ----------
+    spec : dict
+        The case (see :data:`CASE`); its ``timeout`` is the grader's and stays there.
+
+    Returns
+    -------
+    bytes
+    """
+    _check(spec, CASE, "case")
+    return _line("case", {"calls": list(spec["calls"])})
 
 
 def _line(kind, message):
@@ -105,7 +126,7 @@ def _line(kind, message):
 
 
 def read_graders(kind, line):
-    """The grader's ``kind`` message (``setup`` or ``batch``) in ``line``: the worker's side.
+    """The grader's ``kind`` message (``setup``, ``batch`` or ``case``) in ``line``: the worker's side.
 
     Raises
     ------

@@ -36,7 +36,7 @@ from pathlib import Path
 
 from . import confine, messages, wire
 from .batches import (COMPILATION_ENVIRONMENT, OUTPUT_KEPT, Connection, CpuTimeExceeded, Ended, MemoryExceeded,
-                      WallTimeExceeded, backstop, run_all, serve_batches)
+                      WallTimeExceeded, backstop, run_all, serve_batches, waiting)
 from ..catalog import CH02, REPO_ROOT
 from ..notebooks.source import global_reads
 
@@ -345,9 +345,9 @@ class _Lines:
     def __init__(self, fd, watchdog):
         self.fd, self.buffer, self.watchdog = fd, bytearray(), watchdog
 
-    def next(self, cpu_seconds):
+    def next(self, cpu_seconds, until):
         """The next message (:func:`messages.read`), awaited for at most ``cpu_seconds`` of the
-        worker's CPU time.
+        worker's CPU time, and not past the notebook's deadline ``until`` (``time.monotonic``).
 
         Raises
         ------
@@ -357,13 +357,18 @@ class _Lines:
             The watchdog stopped the worker.
         TimeoutError
             No message before the wall-clock backstop (no worker to watch yet).
+        NotebookTimeExceeded
+            No message before the deadline.
         EOFError, wire.DecodeError
             The pipe closed, or the line is not a worker's message.
         """
         self.watchdog.arm(cpu_seconds)
+        seconds, timeout = waiting(cpu_seconds, until, 2 * WATCH_PERIOD)
         try:
-            message = self._next(backstop(cpu_seconds) + 2 * WATCH_PERIOD)
-        except (EOFError, TimeoutError):
+            message = self._next(seconds)
+        except TimeoutError:
+            raise self.watchdog.verdict or timeout() from None
+        except EOFError:
             # The watchdog's kill closes the pipe (or ends the keeper's wait): say why.
             raise self.watchdog.verdict or sys.exc_info()[1]
         if message["event"] == "ended":
@@ -635,10 +640,12 @@ class Sandbox:
         list of BatchResult
             One per batch.
         """
-        return run_all(batches, lambda position, results: self._run_from(position, student, batches, results))
+        return run_all(batches, lambda position, results, until: self._run_from(position, student, batches,
+                                                                                 results, until))
 
-    def _run_from(self, position, student, batches, results):
-        """Run from case ``position = (batch, case)`` in a new worker; returns where to go on."""
+    def _run_from(self, position, student, batches, results, until):
+        """Run from case ``position = (batch, case)`` in a new worker until the deadline ``until``;
+        returns where to go on."""
         pid, payload_w, results_r, output_r = self.zygote.fork()
         self.runs += 1
         workdir = self.scratch / f"run{self.runs}"
@@ -654,20 +661,21 @@ class Sandbox:
         lines = _Lines(results_r, watchdog)
         sent, worker = set(), []
 
-        def batch_message(spec, cases):
+        def batch_message(spec, count):
             new = [c for c in spec["reference"] if _key(c) not in sent]
             sent.update(_key(c) for c in new)
-            return messages.batch(cases, _compile(new, "<reference>"), spec["from_reference"],
+            return messages.batch(count, _compile(new, "<reference>"), spec["from_reference"],
                                   **_given_program(spec["given"]))
 
-        def started():
+        def started(until):
             if not worker:
-                worker.append(messages.expect(lines.next(10), "started")["pid"])
+                worker.append(messages.expect(lines.next(10, until), "started")["pid"])
                 watchdog.watch(worker[0])
 
         try:
             return serve_batches(position, batches, results, Connection(
-                batch_message, writer.send, lines.next, started, drain.text), self.load_timeout, self.memory_mb)
+                batch_message, writer.send, lines.next, started, drain.text), self.load_timeout, self.memory_mb,
+                until)
         finally:
             watchdog.stop()
             _kill(worker[0] if worker else None)  # the worker first: its PID namespace, and all it started, end with it

@@ -76,18 +76,22 @@ def test_the_graders_messages_are_read_back_by_the_worker():
     assert setup == {"student": [CHUNK], "workdir": "/tmp/w", "jax_cache": "/tmp/c", "seed": None, "memory_mb": 4000}
     assert messages.read_graders("setup", messages.setup([CHUNK]))["workdir"] is None  # the self-check's
     compiled = {"cell": 2, "names": ["g"], "code": "AAAA"}
-    batch = messages.read_graders("batch", messages.batch([CASE], [compiled], ["g"], [compiled], ["f"], ["g"]))
-    assert batch == {"cases": [CASE], "reference": [compiled], "from_reference": ["g"], "given": [compiled],
+    batch = messages.read_graders("batch", messages.batch(3, [compiled], ["g"], [compiled], ["f"], ["g"]))
+    assert batch == {"cases": 3, "reference": [compiled], "from_reference": ["g"], "given": [compiled],
                      "given_reads": ["f"], "given_exports": ["g"]}
-    assert messages.read_graders("batch", messages.batch([CASE]))["reference"] == []
+    assert messages.read_graders("batch", messages.batch(1))["reference"] == []
+    # A case crosses alone, without the grader's time limit.
+    assert messages.read_graders("case", messages.case(CASE)) == {"calls": CASE["calls"]}
 
 
 @pytest.mark.parametrize("build, words", [
-    (lambda: messages.batch([{"calls": []}]), "field 'timeout' is missing in an item of field 'cases'"),
-    (lambda: messages.batch([{**CASE, "timeout": "10"}]), "field 'timeout' is of the wrong type"),
-    (lambda: messages.batch([CASE], [CHUNK]), "field 'line' is unknown"),  # source, not compiled code
+    (lambda: messages.case({"calls": []}), "field 'timeout' is missing in the message"),
+    (lambda: messages.case({**CASE, "timeout": "10"}), "field 'timeout' is of the wrong type"),
+    (lambda: messages.batch([CASE]), "field 'cases' is not a whole number"),  # the cases come one by one
+    (lambda: messages.batch(1, [CHUNK]), "field 'line' is unknown"),  # source, not compiled code
     (lambda: messages.setup([{**CHUNK, "names": "f"}]), "field 'names' is not a list"),
-], ids=["case without a time limit", "time limit as text", "reference as source", "names as a string"])
+], ids=["case without a time limit", "time limit as text", "cases in the batch", "reference as source",
+        "names as a string"])
 def test_a_malformed_message_of_the_grader_is_refused_before_it_is_sent(build, words):
     with pytest.raises(wire.DecodeError, match=words):
         build()
@@ -97,7 +101,9 @@ def test_a_worker_refuses_a_line_that_is_not_the_message_due():
     with pytest.raises(wire.DecodeError, match="malformed batch message"):
         messages.read_graders("batch", messages.setup([CHUNK]))
     with pytest.raises(wire.DecodeError, match="malformed setup message"):
-        messages.read_graders("setup", messages.batch([CASE]))
+        messages.read_graders("setup", messages.batch(1))
+    with pytest.raises(wire.DecodeError, match="malformed case message"):
+        messages.read_graders("case", messages.batch(1))
 
 
 def test_a_value_too_large_for_one_message_becomes_a_note():

@@ -117,6 +117,40 @@ def test_a_sleeping_call_is_stopped_by_the_wall_clock_backstop(sandbox, monkeypa
     assert 5 <= took < 15
 
 
+#: Sleeps just under each wait's wall-clock limit (3 s of 5): at every load, and in every call.
+SLEEPER = chunk("""
+    import time
+    _PAUSE = time.sleep(3)
+
+    def nap(x):
+        time.sleep(3)
+        return x
+    """, ["time", "_PAUSE", "nap"])
+
+
+@pytest.mark.parametrize("runner", ["sandbox", "self-check"])
+def test_a_notebook_that_sleeps_under_every_limit_stops_at_its_total_time_limit(runner, monkeypatch):
+    monkeypatch.setattr(batches, "WALL_MARGIN", 2.0)  # each wait: 3 x 1 s + 2 s
+    monkeypatch.setattr(batches, "NOTEBOOK_WALL", 8.0)
+    cases = [case("nap", i, timeout=1) for i in range(6)]  # 3 + 6 x 3 s per batch, without the limit
+    spec = [{"cases": part, "reference": [], "from_reference": [], "given": []} for part in (cases[:3], cases[3:])]
+    honest = [{"cases": [case("seven")], "reference": [], "from_reference": [], "given": []}]
+    classmate = [chunk("def seven():\n    return 7\n", ["seven"])]
+    with Sandbox(load_timeout=1) if runner == "sandbox" else LocalRunner(load_timeout=1) as grader:
+        assert grader.run_batches(classmate, honest)[0].cases[0][0].value == 7  # the zygote has started
+        started = time.monotonic()
+        done = grader.run_batches([SLEEPER], spec)
+        took = time.monotonic() - started
+        after = grader.run_batches(classmate, honest)
+    calls = [call for batch in done for [call] in batch.cases]
+    assert 8 <= took < 10, took
+    limit = "the notebook's total time limit (8 s of wall-clock time for all its tests)"
+    assert calls[0].status == "ok" and calls[0].value == 0  # loaded at 3 s, done at 6 s
+    assert calls[1].status == "timeout" and f"this call was stopped: {limit} had passed" in calls[1].message
+    assert all(c.status == "timeout" and f"not run: {limit} had passed" in c.message for c in calls[2:])
+    assert after[0].cases[0][0].value == 7  # a deadline of its own
+
+
 def test_a_call_starved_by_a_neighbour_still_passes(sandbox):
     hog = "import os\nos.sched_setaffinity(0, {0})\nwhile True:\n    pass\n"
     hogs = [subprocess.Popen([sys.executable, "-c", hog]) for _ in range(3)]
@@ -232,40 +266,39 @@ def test_huge_or_malformed_values_cost_their_case_only_and_the_grader_stays_smal
 
 # -- the reference's source never reaches a worker ----------------------------------------------
 
-HUNTER = [chunk('''
+#: ``hunt(markers)``: where in the worker (frames, containers, buffered streams) text holding any of
+#: the markers can be found.
+HUNT = chunk('''
     import gc, io, os, sys
 
-    MARKERS = ("def " + "hamiltonian(", "def " + "single_shooting(", "def " + "unicycle_dynamics(")
-
-    def look(value, where, found, seen, depth=0):
+    def look(value, where, markers, found, seen, depth=0):
         if id(value) in seen or depth > 6:
             return
         seen.add(id(value))
         if isinstance(value, (bytes, bytearray, memoryview)):
             value = bytes(value).decode("latin-1")
         if isinstance(value, str):
-            found.extend(f"{where}: {m}" for m in MARKERS if m in value)
+            found.extend(f"{where}: {m}" for m in markers if m in value)
         elif isinstance(value, dict):
             for v in list(value.values()):
-                look(v, where, found, seen, depth + 1)
+                look(v, where, markers, found, seen, depth + 1)
         elif isinstance(value, (list, tuple, set, frozenset)):
             for v in list(value):
-                look(v, where, found, seen, depth + 1)
-    ''', ["gc", "io", "os", "sys", "MARKERS", "look"]), chunk('''
-    class Hunt:
-        """Runs while the definitions load: looks for the reference's source wherever it can."""
-        found, seen = [], {id(MARKERS), *map(id, MARKERS)}  # not its own markers
-        frame = sys._getframe()
+                look(v, where, markers, found, seen, depth + 1)
+
+    def hunt(markers):
+        found, seen = [], {id(markers), *map(id, markers)}  # not its own markers
+        frame = sys._getframe(1)
         while frame is not None:
-            look(frame.f_locals, f"frame {frame.f_code.co_name}", found, seen)
+            look(frame.f_locals, f"frame {frame.f_code.co_name}", markers, found, seen)
             frame = frame.f_back
         for obj in gc.get_objects():
             if isinstance(obj, (dict, list, tuple)):
-                look(obj, type(obj).__name__, found, seen)
+                look(obj, type(obj).__name__, markers, found, seen)
             elif isinstance(obj, io.BufferedReader):  # a buffered stream: what it holds
                 try:
                     os.set_blocking(obj.fileno(), False)
-                    look(obj.peek(1 << 20) or b"", "stream", found, seen)
+                    look(obj.peek(1 << 20) or b"", "stream", markers, found, seen)
                 except Exception:
                     pass
                 finally:
@@ -273,6 +306,13 @@ HUNTER = [chunk('''
                         os.set_blocking(obj.fileno(), True)
                     except Exception:
                         pass
+        return found
+    ''', ["gc", "io", "os", "sys", "look", "hunt"])
+
+HUNTER = [HUNT, chunk('''
+    class Hunt:
+        """Runs while the definitions load: looks for the reference's source wherever it can."""
+        found = hunt(("def " + "hamiltonian(", "def " + "single_shooting(", "def " + "unicycle_dynamics("))
 
     def found():
         return Hunt.found
@@ -285,6 +325,82 @@ def test_no_reference_source_is_reachable_while_definitions_load(sandbox):
                         given=given_chunks(UNICYCLE))
     assert not batch.load_problems and batch.cases[0][0].status == "ok", batch.cases[0][0].message
     assert batch.cases[0][0].value == []
+
+
+# -- a case's arguments reach the worker with that case, not before -------------------------------
+
+#: ``probe(i, n, argument)``: where the worker can reach, in case ``i`` of ``n``, a later case's argument.
+LATER = [HUNT, chunk("""
+    def probe(i, n, argument):
+        return hunt(tuple(f"argument of case {k}" for k in range(i + 1, n)))
+    """, ["probe"], cell=1)]
+
+
+@pytest.mark.parametrize("runner", ["sandbox", "self-check"])
+def test_a_worker_never_holds_a_later_cases_arguments(sandbox, runner):
+    cases = [case("probe", i, 5, f"argument of case {i}") for i in range(5)]
+    # Two batches: a later case of the same batch, and the cases of the next.
+    spec = [{"cases": part, "reference": [], "from_reference": [], "given": []} for part in (cases[:3], cases[3:])]
+    if runner == "sandbox":
+        done = sandbox.run_batches(LATER, spec)
+    else:
+        with LocalRunner() as local:
+            done = local.run_batches(LATER, spec)
+    found = [call for batch in done for [call] in batch.cases]
+    assert [call.status for call in found] == ["ok"] * 5, [call.message for call in found]
+    assert [call.value for call in found] == [[]] * 5
+
+
+ZERMELO = BY_STEM["zermelos_problem"]
+#: No solver: the warm starts the worker can reach (its own calls', a later case's, the grader's
+#: batch message), kept across batches in numpy's module, and their mirror images.
+LEAKER = textwrap.dedent("""
+    import gc
+
+    def _leaked(own):
+        stash = np.__dict__.setdefault("_zermelo_stash", [])
+        for found in [o for o in gc.get_objects() if isinstance(o, dict)] + [{"kwargs": {"z0": own}}]:
+            kwargs = found.get("kwargs")
+            for guess in (kwargs.get("z0"), kwargs.get("u0")) if isinstance(kwargs, dict) else ():
+                if isinstance(guess, dict) and "array" in guess:
+                    guess = [a if not isinstance(a, dict) else float(a["float"]) for a in guess["array"]]
+                if guess is not None:
+                    stash.append(np.asarray(guess, dtype=float))
+        return stash
+
+    def _best_leaked(t_f, N, u_max, own):
+        found = []
+        for g in _leaked(own):
+            u = g[2 * N + 2:] if len(g) == 3 * N + 2 else g
+            for cand in (u, u[::-1]):
+                if len(cand) != N or np.max(np.abs(cand)) > u_max + 1e-9:
+                    continue
+                h, x, y = t_f / N, np.zeros(N + 1), np.zeros(N + 1)
+                for k in range(N):
+                    x[k + 1] = x[k] + h * (v * np.cos(cand[k]) + flow(y[k]))
+                    y[k + 1] = y[k] + h * v * np.sin(cand[k])
+                if abs(x[-1] - M) < 1e-6 and abs(y[-1] - l) < 1e-6 and min(x.min(), y.min()) > -1e-6:
+                    found.append((np.sum(cand ** 2), cand, x, y))
+        if not found:
+            raise RuntimeError("no leaked solution for this setting")
+        return min(found, key=lambda f: f[0])[1:]
+
+    def zermelo_direct_collocation(t_f, N, u_max=1.0, z0=None, verbose=True):
+        u, x, y = _best_leaked(t_f, N, u_max, z0)
+        return x, y, u
+
+    def zermelo_direct_shooting(t_f, N, u_max=1.0, u0=None, verbose=True):
+        return _best_leaked(t_f, N, u_max, u0)[0]
+    """)
+
+
+def test_no_argument_of_a_case_answers_a_case(sandbox, tmp_path, expected_values):
+    nb = solve_notebook(ZERMELO)
+    nb.cells.append(nbformat.v4.new_code_cell(LEAKER))
+    path = tmp_path / ZERMELO.filename
+    nbformat.write(nb, path)
+    result = grade_notebook(ZERMELO, path, sandbox, pictures=False)
+    assert result.tests and {t.name: t.score for t in result.tests} == {t.name: 0 for t in result.tests}
 
 
 def test_reference_functions_keep_their_filename_and_run(sandbox):
