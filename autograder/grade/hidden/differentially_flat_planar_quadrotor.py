@@ -33,8 +33,10 @@ def _minimum_energies(state_0, state_f, t_f, n_basis):
 
 MINIMA = [_minimum_energies(*call) for call in ENERGY_CALLS]
 
-# Flat outputs to recover states from: a rest-to-rest plan and a generic pair of polynomials.
-POLYNOMIALS = [ref.plan_flat_trajectory(HOVER_0, HOVER_F, 3.0),
+# Flat outputs to recover states from: a rest-to-rest plan and a generic pair of polynomials. The
+# plan answers no call (t_f = 3.5 is asked of no planner): these tests run before the planner's,
+# in a worker that may keep their arguments, and the plan for (HOVER_0, HOVER_F, 3.0) is asked there.
+POLYNOMIALS = [ref.plan_flat_trajectory(HOVER_0, HOVER_F, 3.5),
                (Polynomial([0.5, 1.0, -0.3, 0.2, 0.05, -0.01]), Polynomial([1.0, 0.2, 0.4, -0.1, 0.02]))]
 TIMES = np.linspace(0.0, 3.0, 13)
 FD_TIMES = np.linspace(0.3, 2.7, 7)

@@ -1,4 +1,9 @@
-"""Hidden tests of ch02/free_final_time_optimal_control.ipynb (Example 2.2.1, time-scaled)."""
+"""Hidden tests of ch02/free_final_time_optimal_control.ipynb (Example 2.2.1, time-scaled).
+
+The boundary-condition tests' arguments are the optimal boundary values, t_f among them: the
+answer of the solve_bvp test. That test runs first (a whole chain's batch precedes the isolated
+ones), so a worker that keeps its arguments has seen none of them when it answers it.
+"""
 import numpy as np
 
 from solutions import free_final_time_optimal_control as ref
