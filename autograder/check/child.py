@@ -3,7 +3,7 @@
 Started by :mod:`autograder.check.local` as ``python child.py`` on any system:
 no fork, no /proc, no file descriptors passed, no confinement (the code is the
 student's own, on their own machine). It reads the student's chunks and then
-one batch per line on standard input (:mod:`autograder.sandbox.messages`), and writes the results as JSON lines on
+each batch (its header, then one case a line) on standard input (:mod:`autograder.sandbox.messages`), and writes the results as JSON lines on
 its standard output; what the student's code prints goes to standard error.
 """
 import os
