@@ -55,7 +55,8 @@ def _text_cell(text):
 
 
 def write_atomic(path, text):
-    """Replace ``path`` with ``text`` in one step.
+    """Replace ``path`` with ``text`` in one step; mode 0644, as ``open`` makes it under the usual
+    umask (mkstemp's 0600 kept an unprivileged grader from reading the expected values root made).
 
     Parameters
     ----------
@@ -66,6 +67,7 @@ def write_atomic(path, text):
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
+        os.fchmod(fd, 0o644)
         with os.fdopen(fd, "w", encoding="utf-8", newline="") as handle:
             handle.write(text)
             handle.flush()
