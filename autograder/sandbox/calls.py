@@ -46,14 +46,18 @@ def serve(student_chunks, stream, send):
         group = messages.read_graders("batch", line)
         del line
         load(group.pop("reference"), reference, "<reference>")
+        given = {"__name__": "given"}
+        # Before the student's code runs: the given code's imports bind the real modules, not ones
+        # the student's module-level code patched.
+        load(group["given"], given, "<given>")
         student = {"__name__": "__main__"}  # afresh: names taken from the reference before are the student's again
         problems = load(student_chunks, student, "<cell {cell}>")
         for name in group["from_reference"]:
             if name in reference:
                 student[name] = reference[name]
-        load_given(group, student)
+        drivers = link_given(group, given, student)
         send(messages.loaded(problems))
-        run_cases(group["cases"], student, send)
+        run_cases(group["cases"], student, drivers, send)
 
 
 def describe(exc):
@@ -112,18 +116,32 @@ def resolve(arg, results):
     return wire.decode(arg)
 
 
-def load_given(group, student):
-    """Run the given code and drivers with module globals of their own (their own imports and
-    constants), the graded names they read bound to the student's, and put what they define
-    into the student's namespace."""
-    given = {"__name__": "given"}
+def link_given(group, given, student):
+    """Bind the graded names the given code and drivers read (``given``, loaded with module globals
+    of their own: their own imports and constants) to the student's, and put what they define into
+    the student's namespace.
+
+    Parameters
+    ----------
+    group : dict
+        The ``batch`` message (``given_reads``, ``given_exports``).
+    given : dict
+        The given code's namespace, already loaded.
+    student : dict
+        The student's namespace.
+
+    Returns
+    -------
+    dict
+        The given functions by name, as loaded: what a case's call of one of them runs, whatever
+        the student's code later puts in its own namespace under that name.
+    """
     for name in group["given_reads"]:
         if name in student:
             given[name] = student[name]
-    load(group["given"], given, "<given>")
-    for name in group["given_exports"]:
-        if name in given:
-            student[name] = given[name]
+    exports = {name: given[name] for name in group["given_exports"] if name in given}
+    student.update(exports)
+    return exports
 
 
 def process_settings():
@@ -149,12 +167,13 @@ def restore(settings):
                     pass
 
 
-def run_cases(cases, student, send):
-    """Run the calls of each case, sending one message per call and one at the end of each case."""
+def run_cases(cases, student, drivers, send):
+    """Run the calls of each case, sending one message per call and one at the end of each case;
+    a call of a given function or driver runs the one in ``drivers``, never a name the student rebound."""
     for case in cases:
         results = []
         for call in case["calls"]:
-            function = student.get(call["function"])
+            function = drivers.get(call["function"]) or student.get(call["function"])
             if not callable(function):
                 send(messages.missing())
                 results.append(_FAILED)
