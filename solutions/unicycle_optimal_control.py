@@ -389,7 +389,7 @@ def far_from_extremals(p0, T, x0, xT):
 def nearby_extremal(p0, T, x0, xT, steps=4, tol=1e-9):
     """The extremal that Newton's method on ``shooting_residual`` reaches from (p(0), T), if it does.
 
-    Central differences (step 1e-6) give the Jacobian; the residual is accurate to
+    :func:`shooting_jacobian` gives the Jacobian; the residual is accurate to
     about 1e-9, so the steps converge (linearly, fast) to a true extremal.
 
     Parameters
@@ -408,7 +408,6 @@ def nearby_extremal(p0, T, x0, xT, steps=4, tol=1e-9):
         (p0*, T*), or None when the steps do not reach a residual below ``tol``.
     """
     z = np.r_[np.asarray(p0, dtype=float), float(T)]
-    h = 1e-6
 
     def residual(z):
         return shooting_residual(z[:3], z[3], x0, xT)
@@ -417,7 +416,7 @@ def nearby_extremal(p0, T, x0, xT, steps=4, tol=1e-9):
         r = residual(z)
         if np.linalg.norm(r) < tol:
             return z
-        jacobian = np.stack([(residual(z + h * e) - residual(z - h * e)) / (2 * h) for e in np.eye(4)], axis=1)
+        jacobian = shooting_jacobian(z[:3], z[3], x0, xT)
         try:
             z = z - np.linalg.solve(jacobian, r)
         except np.linalg.LinAlgError:
@@ -541,3 +540,29 @@ def solve_with_bvp(x0, xT, p0, T, N=20, tol=1e-9):
     us = np.stack([-(z[3] * np.cos(z[2]) + z[4] * np.sin(z[2])) / 2, -z[5] / 2], axis=1)
     return np.linspace(0.0, T_star, N), z[:3].T, us, z[3:].T
 
+
+def shooting_jacobian(p0, T, x0, xT, h=1e-6):
+    """The Jacobian of :func:`shooting_residual` with respect to (p(0), T), by central differences.
+
+    The residual is accurate to about 1e-9, so with the step 1e-6 each entry is
+    accurate to about 1e-3.
+
+    Parameters
+    ----------
+    p0 : array_like, shape (3,)
+    T : float
+    x0, xT : array_like, shape (3,)
+    h : float, optional
+        Difference step.
+
+    Returns
+    -------
+    numpy.ndarray, shape (4, 4)
+        d residual / d (p(0), T), one column per unknown.
+    """
+    z = np.r_[np.asarray(p0, dtype=float), float(T)]
+
+    def residual(z):
+        return shooting_residual(z[:3], z[3], x0, xT)
+
+    return np.stack([(residual(z + h * e) - residual(z - h * e)) / (2 * h) for e in np.eye(4)], axis=1)

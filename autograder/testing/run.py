@@ -175,7 +175,9 @@ def run_tests(notebook, path, tests, sandbox, reference=None, figures=()):
     raw = {test.key: results for f, done in zip(order, ran) for test, results in zip(groups[f], done.cases)}
     # A call that failed inside the reference code standing in for the student's other functions
     # (jax.jacfwd through the reference's odeint...) says nothing about the student: that test
-    # is run again with the student's own functions (its ``alone`` form, when it has one).
+    # is run again with the student's own functions (its ``alone`` form, when it has one). The
+    # marker is in text the student's code controls, so it can ask for this run: harmless, since
+    # the run grades only its own functions, by checks that trust nothing but returned values.
     again = [t.alone or t for t in tests
              if t.isolated and deps[t.function] and _failed_in_reference(raw[t.key])]
     own = {}

@@ -9,6 +9,8 @@ reference's own Newton steps from the returned (p0, T) must reach a true
 extremal within ``ref.EXTREMAL_DISTANCE``, and the student's own
 noc_trajectories there must end at xT.
 """
+import functools
+
 import numpy as np
 
 from solutions import unicycle_optimal_control as ref
@@ -35,6 +37,10 @@ POINTWISE = dict(rtol=1e-6, atol=1e-9)
 # Integrations at well-conditioned inputs: odeint at rtol = atol = 1e-6 and fixed-step RK4 with one
 # step per output interval (tests/grader/alternatives) stay well inside these.
 INTEGRATED = dict(rtol=1e-4, atol=1e-6)
+# How far (relative) the residual and Jacobian that a student's newton_step is checked against
+# (reported by the worker, so student-controlled) may be from the accurate ones: fixed-step RK4 with
+# one step per output interval (tests/grader/alternatives) is 17 % off near the shooting guess.
+OWN_SYSTEM = 0.5
 
 
 def _up_to_sign(got, want, period=None):
@@ -67,17 +73,43 @@ def _residual_up_to_signs(outcome, i):
     return None
 
 
+@functools.cache
+def _accurate_system(shot):
+    """The accurate residual and its Jacobian at SHOTS[shot], computed here (under a second for all)."""
+    p0, T = SHOTS[shot]
+    return ref.shooting_residual(p0, T, X0, XT), ref.shooting_jacobian(p0, T, X0, XT)
+
+
+def _system_mismatch(residual, jacobian, shot):
+    """Why the (residual, Jacobian) the worker reported is not the boundary residual's at SHOTS[shot],
+    in the student's conventions (each component's sign, the heading error's multiple of 2 pi), or None."""
+    want_r, want_j = _accurate_system(shot)
+    if residual.shape != (4,) or jacobian.shape != (4, 4):
+        return "your boundary_residual and its Jacobian should have shapes (4,) and (4, 4)"
+    signs = np.where(np.sum(jacobian * want_j, axis=1) < 0, -1.0, 1.0)
+    residual, jacobian = signs * residual, signs[:, None] * jacobian
+    want_r = want_r + np.r_[0.0, 0.0, 2 * np.pi * np.round((residual[2] - want_r[2]) / (2 * np.pi)), 0.0]
+    off = max(np.linalg.norm(residual - want_r) / (np.linalg.norm(want_r) + 1e-6),
+              np.linalg.norm(jacobian - want_j) / np.linalg.norm(want_j))
+    if not off <= OWN_SYSTEM:
+        return (f"your boundary_residual or its Jacobian at (p0, T) is {off:.1e} (relative) from the accurate one, "
+                "so the step cannot be checked against it: check boundary_residual first")
+    return None
+
+
 def _newton_step_on_own_residual(outcome, i):
     """Call i is newton_step from SHOTS[i // 2], call i + 1 the student's own residual and its Jacobian
-    there: the step must be z - J^-1 r."""
+    there: those must be the boundary residual's (checked here, as the worker computed them), and the
+    step z - J^-1 r."""
     p0, T = SHOTS[i // 2]
     try:
         residual, jacobian = (as_array(a) for a in outcome.student[i + 1].value)
+        why = _system_mismatch(residual, jacobian, i // 2)
         step = np.r_[p0, T] - np.linalg.solve(jacobian, residual)
-    except (TypeError, ValueError, np.linalg.LinAlgError):
+    except (TypeError, ValueError, AttributeError, np.linalg.LinAlgError):
         return failure(outcome.student[i + 1]) or "your boundary_residual's Jacobian could not be computed"
     got = outcome.student[i].value
-    return mismatch(got, (step[:3], step[3]), **INTEGRATED)
+    return why or mismatch(got, (step[:3], step[3]), **INTEGRATED)
 
 
 def _whole_chain(outcome):
