@@ -166,11 +166,12 @@ def solve(alpha=1, beta=1, n_mesh=11, t_f_guess=5.0, tol=1e-6):
         tau, initial_guess(tau, t_f_guess), tol=tol)
 
 
-def final_time(alpha=1, beta=1):
-    """Final time that :func:`solve` finds, or NaN when solve_bvp does not converge.
+def solution_on_mesh(alpha=1, beta=1):
+    """The mesh and values of the solution that :func:`solve` finds; NaN when solve_bvp does not converge.
 
     The grader runs this in the student's namespace, so that it solves with
-    the student's dynamics and boundary conditions.
+    the student's dynamics and boundary conditions, and checks the values it
+    returns itself (boundary conditions, the closed-form solution).
 
     Parameters
     ----------
@@ -179,7 +180,12 @@ def final_time(alpha=1, beta=1):
 
     Returns
     -------
-    float
+    tau : numpy.ndarray, shape (m,)
+        solve_bvp's final mesh on [0, 1].
+    z : numpy.ndarray, shape (5, m)
+        z = (x1, x2, p1, p2, t_f) there.
     """
     sol = solve(alpha, beta)
-    return float(sol.y[4, 0]) if sol.success else float("nan")
+    if not sol.success:
+        return np.full(1, np.nan), np.full((5, 1), np.nan)
+    return sol.x, sol.y

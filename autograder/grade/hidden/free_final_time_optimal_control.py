@@ -11,6 +11,10 @@ _rng = np.random.default_rng(221)
 POINTS = _rng.normal(scale=3.0, size=(4, 5)) + np.array([0, 0, 0, 0, 5.0])
 MESH = _rng.normal(scale=3.0, size=(5, 7)) + np.array([[0], [0], [0], [0], [5.0]])
 WEIGHTS = [(1.0, 1.0), (0.5, 2.0), (3.0, 0.25)]  # (alpha, beta)
+# solve_bvp's solution (tol 1e-6) meets the boundary conditions to its bc_tol, 1e-6, and the
+# closed-form optimum along its mesh (error relative to 1 + |z|) far within these.
+BCS = 1e-5
+ALONG = 1e-3
 
 
 def _at_solution(alpha, beta):
@@ -62,21 +66,35 @@ def _detection_check(outcome):
     return per_call(_detects, calls=range(1, len(outcome.student)))(outcome)
 
 
-def _final_time(outcome, i):
+def _solution(outcome, i):
+    """The solution solve_bvp found with the student's functions (mesh and values, as returned),
+    checked here: its final time, its boundary conditions and the closed-form optimum along the mesh."""
     alpha, beta = outcome.args(i)
     try:
-        t_f = float(outcome.student[i].value)
-    except (TypeError, ValueError):
-        return "the solve did not give a final time"
+        tau, z = (as_array(a) for a in outcome.student[i].value)
+        if tau.ndim != 1 or z.shape != (5, tau.size) or tau.size < 2:
+            raise ValueError
+    except (TypeError, ValueError, AttributeError):
+        return "the solve did not give a mesh and values z of shape (5, m)"
+    if not (np.all(np.isfinite(tau)) and np.all(np.isfinite(z))):
+        return "solve_bvp with your functions did not converge"
+    t_f = float(z[4, 0])
     want = float(ref.closed_form_final_time(alpha, beta))
-    if abs(t_f - want) <= 1e-4 * want:
-        return None
     misprint = (1800.0 * beta / alpha) ** 0.25  # what the chapter's printed condition leads to
-    if abs(t_f - misprint) <= 1e-4 * misprint:
+    if abs(t_f - want) > 1e-4 * want and abs(t_f - misprint) <= 1e-4 * misprint:
         return (f"solve_bvp with your functions converges to t_f = {t_f:.4f}, the final time of the chapter's "
                 "misprinted condition alpha r + r H(1) = 0; the correct one is alpha r + H(1) = 0 (see the "
                 "warning in the notebook)")
-    return "solve_bvp with your functions converges to another final time than the optimal one"
+    if abs(t_f - want) > 1e-4 * want:
+        return "solve_bvp with your functions converges to another final time than the optimal one"
+    ends = np.max(np.abs(ref.free_final_time_double_integrator_bcs(z[:, 0], z[:, -1], α=alpha, β=beta)))
+    if abs(tau[0]) > 1e-12 or abs(tau[-1] - 1) > 1e-12 or np.any(np.diff(tau) <= 0) or not ends <= BCS:
+        return ("the solution returned does not meet the boundary conditions on [0, 1] (checked with the "
+                "correct ones)")
+    optimum = ref.analytic_solution(tau, alpha, beta)
+    if not np.max(np.abs(z - optimum) / (1 + np.abs(optimum))) <= ALONG:
+        return "the solution returned is not the optimal trajectory along solve_bvp's mesh"
+    return None
 
 
 TESTS = (
@@ -104,8 +122,8 @@ TESTS = (
          _detection_check),
     Case("free_final_time_double_integrator_bcs", "solve_bvp",
          "solve_bvp with your dynamics and boundary conditions finds the optimal final time.", 4,
-         tuple(Call("final_time", (a, b)) for a, b in WEIGHTS),
-         per_call(_final_time), isolated=False, drivers=("initial_guess", "solve", "final_time")),
+         tuple(Call("solution_on_mesh", (a, b)) for a, b in WEIGHTS),
+         per_call(_solution), isolated=False, drivers=("initial_guess", "solve", "solution_on_mesh")),
 )
 
 #: Realistic mistakes, each in one graded function: each must cost points there and nowhere else.
