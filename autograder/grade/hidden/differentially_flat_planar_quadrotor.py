@@ -5,7 +5,7 @@ from numpy.polynomial import Polynomial
 from solutions import differentially_flat_planar_quadrotor as ref
 
 from ...testing.checks import failure, matches_reference, per_call
-from ...testing.compare import as_array
+from ...testing.compare import as_array, mismatch
 from ...testing.spec import Call, Case, Figure, Mutation, Result, Score
 
 HOVER_0 = np.zeros(6)
@@ -39,6 +39,7 @@ POLYNOMIALS = [ref.plan_flat_trajectory(HOVER_0, HOVER_F, 3.0),
 TIMES = np.linspace(0.0, 3.0, 13)
 FD_TIMES = np.linspace(0.3, 2.7, 7)
 STEPS = (2e-2, 1e-2)
+RECOVERY = dict(rtol=1e-7, atol=1e-9)  # the recovery is unique: a correct one is the reference's to rounding
 
 
 def _boundary_reason(outcome, i):
@@ -74,10 +75,29 @@ def _energy_reason(outcome, i):
     return None
 
 
+def _off_the_flat_outputs(states, x_poly, y_poly, t):
+    """Why states (n, 6) are not the flat outputs' positions and velocities at t, evaluated here, or None."""
+    flat = np.stack([x_poly(t), x_poly.deriv()(t), y_poly(t), y_poly.deriv()(t)], axis=1)
+    if states.shape != (len(t), 6):
+        return "should return (states (len(t), 6), controls (len(t), 2))"
+    worst = float(np.max(np.abs(states[:, :4] - flat) / (1 + np.abs(flat))))
+    if not worst <= RECOVERY["rtol"]:
+        return f"the states' x, v_x, y, v_y are not x(t), x'(t), y(t), y'(t) of the flat outputs given (off by {worst:.1e})"
+    return None
+
+
 def _dynamics_check(outcome):
-    """States and controls the student recovers satisfy the dynamics, residual shrinking as h^2."""
+    """States and controls the student recovers are the flat outputs' (positions and velocities, checked
+    here) and satisfy the dynamics, residual shrinking as h^2 (which ties the angle and thrusts to them)."""
     for result in outcome.student:
         why = failure(result)
+        if why:
+            return Score(0.0, why)
+    for i, result in enumerate(outcome.student):
+        try:
+            why = _off_the_flat_outputs(as_array(result.value[0]), *outcome.args(i))
+        except (TypeError, ValueError, IndexError):
+            why = "should return (states (len(t), 6), controls (len(t), 2))"
         if why:
             return Score(0.0, why)
     residuals = []
@@ -134,12 +154,13 @@ TESTS = (
     Case("flat_outputs_to_states_controls", "values",
          "States and thrusts recovered from given flat outputs on a grid of times.", 3,
          tuple(Call("flat_outputs_to_states_controls", (*polys, TIMES)) for polys in POLYNOMIALS),
-         matches_reference(rtol=1e-7, atol=1e-9)),
+         matches_reference(**RECOVERY)),
     Case("flat_outputs_to_states_controls", "dynamics",
          "The recovered states and thrusts satisfy the quadrotor dynamics (central differences "
          "with two step sizes, residual shrinking as h^2).", 2, _fd_calls(), _dynamics_check),
     Case("flat_outputs_to_states_controls", "end_to_end",
-         "Your planner and your recovery together reach the requested boundary states.", 2,
+         "Your planner and your recovery together reach the requested boundary states, with the states "
+         "and thrusts your plan's flat outputs imply.", 2,
          tuple(c for s0, sf, t_f in BOUNDARY_PAIRS[1:] for c in (
              Call("plan_flat_trajectory", (s0, sf, t_f)),)) +
          (Call("flat_outputs_to_states_controls", (Result(0, (0,)), Result(0, (1,)), np.array([0.0, 2.0]))),
@@ -149,13 +170,21 @@ TESTS = (
 
 
 def _end_states_reason(outcome, i):
+    """Call i recovers states at (0, t_f) from the student's plan i - 2: they must be the requested
+    boundary states, and states and thrusts those the plan's flat outputs imply (recovered here)."""
     state_0, state_f, _ = BOUNDARY_PAIRS[i - 1]
+    x_poly, y_poly, t = outcome.args(i)
+    if not (isinstance(x_poly, Polynomial) and isinstance(y_poly, Polynomial)):
+        return "your plan_flat_trajectory did not return two numpy.polynomial.Polynomial objects"
     try:
         states = as_array(outcome.student[i].value[0])
         error = float(np.max(np.abs(states - np.array([state_0, state_f]))))
     except (TypeError, ValueError, IndexError):
         return "should return (states (len(t), 6), controls (len(t), 2))"
-    return None if error < 1e-6 else f"the boundary states are off by up to {error:.1e}"
+    if not error < 1e-6:
+        return f"the boundary states are off by up to {error:.1e}"
+    why = mismatch(outcome.student[i].value, ref.flat_outputs_to_states_controls(x_poly, y_poly, t), **RECOVERY)
+    return why and f"the states and thrusts are not those your plan's flat outputs imply: {why}"
 
 
 def _draw_plans(outcome, subplots):
