@@ -96,7 +96,7 @@ def _dynamics_check(outcome):
     for i, result in enumerate(outcome.student):
         try:
             why = _off_the_flat_outputs(as_array(result.value[0]), *outcome.args(i))
-        except (TypeError, ValueError, IndexError):
+        except (TypeError, ValueError, IndexError, AttributeError):
             why = "should return (states (len(t), 6), controls (len(t), 2))"
         if why:
             return Score(0.0, why)

@@ -81,11 +81,11 @@ def _solution(outcome, i):
     t_f = float(z[4, 0])
     want = float(ref.closed_form_final_time(alpha, beta))
     misprint = (1800.0 * beta / alpha) ** 0.25  # what the chapter's printed condition leads to
-    if abs(t_f - want) > 1e-4 * want and abs(t_f - misprint) <= 1e-4 * misprint:
-        return (f"solve_bvp with your functions converges to t_f = {t_f:.4f}, the final time of the chapter's "
-                "misprinted condition alpha r + r H(1) = 0; the correct one is alpha r + H(1) = 0 (see the "
-                "warning in the notebook)")
     if abs(t_f - want) > 1e-4 * want:
+        if abs(t_f - misprint) <= 1e-4 * misprint:
+            return (f"solve_bvp with your functions converges to t_f = {t_f:.4f}, the final time of the chapter's "
+                    "misprinted condition alpha r + r H(1) = 0; the correct one is alpha r + H(1) = 0 (see the "
+                    "warning in the notebook)")
         return "solve_bvp with your functions converges to another final time than the optimal one"
     ends = np.max(np.abs(ref.free_final_time_double_integrator_bcs(z[:, 0], z[:, -1], α=alpha, β=beta)))
     if abs(tau[0]) > 1e-12 or abs(tau[-1] - 1) > 1e-12 or np.any(np.diff(tau) <= 0) or not ends <= BCS:
