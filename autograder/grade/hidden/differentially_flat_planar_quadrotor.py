@@ -156,8 +156,8 @@ TESTS = (
          tuple(Call("flat_outputs_to_states_controls", (*polys, TIMES)) for polys in POLYNOMIALS),
          matches_reference(**RECOVERY)),
     Case("flat_outputs_to_states_controls", "dynamics",
-         "The recovered states and thrusts satisfy the quadrotor dynamics (central differences "
-         "with two step sizes, residual shrinking as h^2).", 2, _fd_calls(), _dynamics_check),
+         "The recovered positions and velocities are the flat outputs', and states and thrusts satisfy "
+         "the quadrotor dynamics (central differences with two step sizes, residual shrinking as h^2).", 2, _fd_calls(), _dynamics_check),
     Case("flat_outputs_to_states_controls", "end_to_end",
          "Your planner and your recovery together reach the requested boundary states, with the states "
          "and thrusts your plan's flat outputs imply.", 2,

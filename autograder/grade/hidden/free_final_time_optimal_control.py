@@ -121,7 +121,8 @@ TESTS = (
                  for a, b in WEIGHTS[:2] for case in _violations(a, b)),
          _detection_check),
     Case("free_final_time_double_integrator_bcs", "solve_bvp",
-         "solve_bvp with your dynamics and boundary conditions finds the optimal final time.", 4,
+         "solve_bvp with your dynamics and boundary conditions finds the optimal final time and trajectory.",
+         4,
          tuple(Call("solution_on_mesh", (a, b)) for a, b in WEIGHTS),
          per_call(_solution), isolated=False, drivers=("initial_guess", "solve", "solution_on_mesh")),
 )
