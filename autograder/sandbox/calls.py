@@ -43,17 +43,18 @@ def serve(student_chunks, stream, send):
         begun = begin_batch(stream, student_chunks, reference, settings)
         if begun is None:
             break
-        student, count, problems = begun
+        student, drivers, count, problems = begun
         send(messages.loaded(problems))
         for _ in range(count):
             # Only the calls stay: the student's code can reach nothing else of the line.
-            run_case(messages.read_graders("case", stream.readline())["calls"], student, send)
+            run_case(messages.read_graders("case", stream.readline())["calls"], student, drivers, send)
 
 
 def begin_batch(stream, student_chunks, reference, settings):
-    """Read a batch's header and load its code: the student's namespace, its number of cases and
-    the loading's problems, or None at the end of the stream. The header (the trusted code it
-    carries) is gone once this returns: no frame the student's calls can walk up to holds it."""
+    """Read a batch's header and load its code: the student's namespace, the given functions and
+    drivers as loaded, its number of cases and the loading's problems, or None at the end of the
+    stream. The header (the trusted code it carries) is gone once this returns: no frame the
+    student's calls can walk up to holds it."""
     line = stream.readline()
     if not line:
         return None
@@ -61,13 +62,17 @@ def begin_batch(stream, student_chunks, reference, settings):
     header = messages.read_graders("batch", line)
     del line
     load(header.pop("reference"), reference, "<reference>")
+    given = {"__name__": "given"}
+    # Before the student's code runs: the given code's imports bind the real modules, not ones
+    # the student's module-level code patched.
+    load(header["given"], given, "<given>")
     student = {"__name__": "__main__"}  # afresh: names taken from the reference before are the student's again
     problems = load(student_chunks, student, "<cell {cell}>")
     for name in header["from_reference"]:
         if name in reference:
             student[name] = reference[name]
-    load_given(header, student)
-    return student, header["cases"], problems
+    drivers = link_given(header, given, student)
+    return student, drivers, header["cases"], problems
 
 
 def describe(exc):
@@ -126,18 +131,32 @@ def resolve(arg, results):
     return wire.decode(arg)
 
 
-def load_given(group, student):
-    """Run the given code and drivers with module globals of their own (their own imports and
-    constants), the graded names they read bound to the student's, and put what they define
-    into the student's namespace."""
-    given = {"__name__": "given"}
-    for name in group["given_reads"]:
+def link_given(header, given, student):
+    """Bind the graded names the given code and drivers read (``given``, loaded with module globals
+    of their own: their own imports and constants) to the student's, and put what they define into
+    the student's namespace.
+
+    Parameters
+    ----------
+    header : dict
+        The ``batch`` message (``given_reads``, ``given_exports``).
+    given : dict
+        The given code's namespace, already loaded.
+    student : dict
+        The student's namespace.
+
+    Returns
+    -------
+    dict
+        The given functions by name, as loaded: what a case's call of one of them runs, whatever
+        the student's code later puts in its own namespace under that name.
+    """
+    for name in header["given_reads"]:
         if name in student:
             given[name] = student[name]
-    load(group["given"], given, "<given>")
-    for name in group["given_exports"]:
-        if name in given:
-            student[name] = given[name]
+    exports = {name: given[name] for name in header["given_exports"] if name in given}
+    student.update(exports)
+    return exports
 
 
 def process_settings():
@@ -163,11 +182,12 @@ def restore(settings):
                     pass
 
 
-def run_case(calls, student, send):
-    """Run the calls of one case, sending one message per call and one at the end."""
+def run_case(calls, student, drivers, send):
+    """Run the calls of one case, sending one message per call and one at the end; a call of a
+    given function or driver runs the one in ``drivers``, never a name the student rebound."""
     results = []
     for call in calls:
-        function = student.get(call["function"])
+        function = drivers.get(call["function"]) or student.get(call["function"])
         if not callable(function):
             send(messages.missing())
             results.append(_FAILED)
