@@ -262,12 +262,14 @@ def _calls_key(test):
 
 def _encode_batch(result):
     return {"load_problems": result.load_problems,
-            "cases": [[{"status": r.status, "message": r.message, "value": wire.encode(r.value)} for r in case]
+            "cases": [[{"status": r.status, "message": r.message, "value": wire.encode(r.value),
+                        "raised": r.raised, "where": r.where} for r in case]
                       for case in result.cases]}
 
 
 def _decode_batch(data):
-    return BatchResult(data["load_problems"], [[CallResult(r["status"], wire.decode(r["value"]), r["message"])
+    return BatchResult(data["load_problems"], [[CallResult(r["status"], wire.decode(r["value"]), r["message"],
+                                                           r.get("raised"), r.get("where"))
                                                 for r in case] for case in data["cases"]])
 
 
@@ -276,6 +278,7 @@ class RecordingSandbox:
 
     def __init__(self, sandbox, batches):
         self.sandbox, self.batches = sandbox, batches
+        self.reference_sent = set()  # one submission's, as a Sandbox of its own would keep
 
     def run_batches(self, student, batches):
         results = self.sandbox.run_batches(student, batches)
@@ -289,6 +292,7 @@ class ReplaySandbox:
 
     def __init__(self, recording):
         self.recording = recording
+        self.reference_sent = set()
 
     def run_batches(self, student, batches):
         keys = [_batch_key(student, batch) for batch in batches]

@@ -80,6 +80,7 @@ class LocalRunner:
     def __init__(self, load_timeout=60.0):
         self.load_timeout = load_timeout
         self.scratch = Path(tempfile.mkdtemp(prefix="ch02-check-"))
+        self.reference_sent = set()  # as Sandbox's; stays empty: no reference here
 
     def run_batches(self, student, batches):
         """Run batches against the same student code, one after the other.

@@ -48,11 +48,17 @@ class CallResult:
         The decoded return value when ``status`` is ``ok``.
     message : str
         For the feedback: the exception, or what happened to the process.
+    raised : str or None
+        When the call raised: the exception's type name, as the worker reported it.
+    where : str or None
+        When the call raised: where, as the worker reported it (``student_frame`` in calls.py).
     """
 
     status: str
     value: object = None
     message: str = ""
+    raised: str = None
+    where: str = None
 
 
 @dataclass
@@ -64,7 +70,8 @@ class BatchResult:
 
 
 class Ended(EOFError):
-    """The worker process ended before sending every result (its keeper says how).
+    """The worker process ended before sending every result (its keeper says how; the worker
+    writes on the same pipe, so it could have written that line itself).
 
     Parameters
     ----------
@@ -233,7 +240,8 @@ def _call_result(message):
         return CallResult("not run", message="not run: a call whose result it needs failed")
     where = f" ({message['where']})" if message["where"] else ""
     text = f"{message['type']}: {message['message']}"
-    return CallResult("error", message=f"{text}{where}{_cause(text)}"[:400])
+    return CallResult("error", message=f"{text}{where}{_cause(text)}"[:400], raised=message["type"][:100],
+                      where=message["where"] and message["where"][:200])
 
 
 #: Words of an error, or of a crashed worker's output, that say it could not start a thread.
@@ -278,10 +286,12 @@ def _failure(exc, limit, during, memory_mb, output=""):
         name = signal.Signals(exc.signal).name if exc.signal in signal.Signals._value2member_map_ else exc.signal
         hint = {signal.SIGXCPU: " (the CPU time limit)",
                 signal.SIGXFSZ: " (the limit on the size of files it writes)"}.get(exc.signal, _cause(output))
-        return CallResult("crashed", message=f"{during} crashed: the worker process was killed by {name}{hint}")
+        # The worker writes on the keeper's pipe too, so it could have sent this line itself.
+        return CallResult("crashed", message=f"{during} crashed: the worker process ended (reported: killed by "
+                                             f"{name}){hint}")
     if isinstance(exc, Ended) and exc.code is not None:
-        return CallResult("crashed", message=f"{during} ended the worker process with exit status {exc.code} "
-                                             f"(os._exit, or a crash){_cause(output)}")
+        return CallResult("crashed", message=f"{during} ended the worker process (reported: exit status "
+                                             f"{exc.code}; os._exit, or a crash){_cause(output)}")
     if isinstance(exc, EOFError):
         return CallResult("crashed", message=f"{during} ended the worker process abruptly "
                                              "(os._exit, a signal or a crash)")

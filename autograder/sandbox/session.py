@@ -579,6 +579,9 @@ class Sandbox:
             self.jax_cache = self.scratch / "jax-cache"
             shutil.copytree(self.seed, self.jax_cache) if self.seed else self.jax_cache.mkdir()
         self.runs = 0
+        #: Reference functions its workers received (``run.py`` adds them): the cache, and any
+        #: worker running later batches, may keep them.
+        self.reference_sent = set()
 
     # -- batches ------------------------------------------------------------
     def run(self, student, cases, reference=(), from_reference=(), given=()):

@@ -10,6 +10,7 @@ from .outcome import Outcome
 from .pictures import draw_all
 from .reference import MissingExpected, NoReference
 from .spec import WHOLE_CHAIN, Result, Score
+from .withheld import bound_numbers, load_note, reason, withhold
 
 #: How the sandbox's error report marks an error raised inside reference code that stood in
 #: for the student's other functions (``student_frame`` in sandbox/calls.py writes it).
@@ -78,7 +79,7 @@ def _zero(notebook, tests, reason):
     return [_result(notebook, t, 0.0, reason) for t in tests]
 
 
-def _score(notebook, test, outcome):
+def _score(notebook, test, outcome, bounded=False):
     try:
         with within(test.budget):
             score = test.check(outcome)
@@ -88,7 +89,8 @@ def _score(notebook, test, outcome):
         score = Score(0.0, f"checking your values took too long: the check stopped after {test.budget:g} s")
     except Exception as exc:  # the student's value broke a check: it earns nothing
         score = Score(0.0, f"the returned value could not be checked ({type(exc).__name__})")
-    return _result(notebook, test, min(max(float(score.fraction), 0.0), 1.0), score.message)
+    message = bound_numbers(score.message) if bounded else score.message
+    return _result(notebook, test, min(max(float(score.fraction), 0.0), 1.0), message)
 
 
 def _note_reference_time(results, test, reference):
@@ -117,9 +119,31 @@ def _chain_hint(scored):
             "together (the arguments one passes to the next, shapes, sign conventions, tolerances).")
 
 
-def _load_notes(problems):
+def _load_notes(problems, names, why):
+    if why:
+        return [load_note(p, names, why) for p in problems]
     return [f"Running the definition of {', '.join(p['names']) or 'a statement'} failed: "
             f"{p['type']}: {p['message']}" for p in problems]
+
+
+def _carried(tests, from_reference):
+    """The reference functions a batch sends the worker: those standing in, and the drivers."""
+    return set(from_reference) | {d for t in tests for d in t.drivers}
+
+
+def _reasons(batches, sent):
+    """Per batch ``(tests, from_reference)``, in the order they run, why its workers' free text is
+    withheld (None where it is shown), adding to ``sent`` the reference functions each carries:
+    what a worker received stays within reach of the batches after it (in that worker, or in the
+    submission's compilation cache)."""
+    reasons = []
+    for tests, from_reference in batches:
+        carried = _carried(tests, from_reference)
+        earlier = sorted(sent)
+        sent |= carried
+        reasons.append(reason(sorted(carried), False) if carried
+                       else reason(earlier, True) if earlier else None)
+    return reasons
 
 
 def run_tests(notebook, path, tests, sandbox, reference=None, figures=()):
@@ -133,7 +157,8 @@ def run_tests(notebook, path, tests, sandbox, reference=None, figures=()):
         notebook's kernel ran, for the self-check inside a notebook).
     tests : sequence of autograder.testing.spec.Case
     sandbox : autograder.sandbox.session.Sandbox or autograder.check.local.LocalRunner
-        What runs the student's functions (``run_batches``): confined, or plain child processes.
+        What runs the student's functions (``run_batches``): confined, or plain child processes;
+        its ``reference_sent`` (a set) gathers the reference functions its workers received.
     reference : autograder.testing.reference.Reference, optional
         The reference's values and code; default :class:`~autograder.testing.reference.NoReference`,
         and every case runs the student's own chain.
@@ -161,18 +186,26 @@ def run_tests(notebook, path, tests, sandbox, reference=None, figures=()):
     groups = defaultdict(list)  # one sandbox batch per tested function, one for the whole chain
     for test in tests:
         groups[test.function if test.isolated else None].append(test)
-    # The whole chain first, then callees before callers: the reference of a function reaches
+    # Batches carrying no reference code first: their errors are shown in full (withheld.py).
+    # Then the whole chain, then callees before callers: the reference of a function reaches
     # the worker (and the submission's compilation cache) only after that function's own tests.
     deps = {f: sorted(reference.dependencies(f)) if f else [] for f in groups}
-    order = sorted(groups, key=lambda f: -1 if f is None else len(deps[f]))
+    order = sorted(groups, key=lambda f: (bool(_carried(groups[f], deps[f])), -1 if f is None else len(deps[f])))
 
     def batch(tests, from_reference):
         return {"cases": [_case(t, reference) for t in tests], "reference": reference.chunks(from_reference),
                 "from_reference": from_reference,
                 "given": reference.given([d for t in tests for d in t.drivers])}
 
-    ran = sandbox.run_batches(student, [batch(groups[f], deps[f]) for f in order])
-    raw = {test.key: results for f, done in zip(order, ran) for test, results in zip(groups[f], done.cases)}
+    def shown(results, why):
+        return withhold(results, why) if why else results
+
+    batches = [batch(groups[f], deps[f]) for f in order]
+    why = dict(zip(order, _reasons([(groups[f], deps[f]) for f in order], sandbox.reference_sent)))
+    ran = sandbox.run_batches(student, batches)
+    raw = {test.key: shown(results, why[f]) for f, done in zip(order, ran)
+           for test, results in zip(groups[f], done.cases)}
+    withheld = {test.key for f in order if why[f] for test in groups[f]}
     # A call that failed inside the reference code standing in for the student's other functions
     # (jax.jacfwd through the reference's odeint...) says nothing about the student: that test
     # is run again with the student's own functions (its ``alone`` form, when it has one).
@@ -180,8 +213,10 @@ def run_tests(notebook, path, tests, sandbox, reference=None, figures=()):
              if t.isolated and deps[t.function] and _failed_in_reference(raw[t.key])]
     own = {}
     if again:
+        [rerun_why] = _reasons([(again, [])], sandbox.reference_sent)
         [rerun] = sandbox.run_batches(student, [batch(again, [])])
-        own = {t.key: (t, results) for t, results in zip(again, rerun.cases)}
+        own = {t.key: (t, shown(results, rerun_why)) for t, results in zip(again, rerun.cases)}
+        withheld |= {t.key for t in again} if rerun_why else set()
     scored = {}
     for test in tests:
         alone, results = own.get(test.key, (None, raw[test.key]))
@@ -189,7 +224,7 @@ def run_tests(notebook, path, tests, sandbox, reference=None, figures=()):
         _note_reference_time(results, test, reference)
         graded = alone or test
         expected = {} if alone is not None and alone is not test else reference.expected(test)
-        result = _score(notebook, graded, Outcome(graded, results, expected))
+        result = _score(notebook, graded, Outcome(graded, results, expected), test.key in withheld)
         if alone is not None:
             result.output += (f"\n(Graded with your own {', '.join(deps[test.function])}: with the reference's "
                               "in their place, your function failed inside them, which is no fault of yours.)")
@@ -199,7 +234,8 @@ def run_tests(notebook, path, tests, sandbox, reference=None, figures=()):
             result.output += "\n" + _chain_hint(scored.values())
         result.output = reference.scrub(result.output)
     # every batch loads the same code: report its problems once
-    load_notes = _load_notes(ran[0].load_problems) if ran else []
+    load_notes = _load_notes(ran[0].load_problems, {n for c in student for n in c["names"]}, why[order[0]]) \
+        if ran else []
     by_name = {t.key: t for t in tests}
     pictures = draw_all(figures, by_name, raw, reference) if figures else []
     return NotebookResult(notebook.stem, [scored[id(t)] for t in tests],

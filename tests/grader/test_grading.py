@@ -67,6 +67,7 @@ class CallOrderSandbox:
 
     def __init__(self, result=CallResult("missing")):
         self.batches, self.result = [], result
+        self.reference_sent = set()
 
     def run_batches(self, student, batches):
         results = []
