@@ -25,7 +25,7 @@ _NUMBER = re.compile(r"(?<![\w.])[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
 
 
 def reason(names, earlier):
-    """Why a test's exceptions are not shown.
+    """Why the messages of a test's exceptions are not shown.
 
     Parameters
     ----------
