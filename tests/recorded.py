@@ -383,10 +383,9 @@ def record(stem):
     ensure_expected()
     batches = {}
     with Sandbox(seed_cache=seed_path()) as sandbox:
-        recorder = RecordingSandbox(sandbox, batches)
         for variant in VARIANTS:
-            if variant.stem == stem:
-                grade_variant(variant, recorder, NotebookReference(variant.notebook))
+            if variant.stem == stem:  # a recorder each: a submission of its own, as in grading
+                grade_variant(variant, RecordingSandbox(sandbox, batches), NotebookReference(variant.notebook))
     write_recording(stem, batches)
 
 
