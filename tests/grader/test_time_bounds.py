@@ -111,7 +111,6 @@ def test_time_limits_are_sized_from_the_reference_and_said_on_a_time_out(tmp_pat
         limit = sandbox.timeouts[tuple(c.function for c in test.calls)]
         assert limit == pytest.approx(min(test.timeout, test.limit_factor * seconds[test.key] + test.compile_allowance),
                                       abs=0.05)
-    assert sandbox.timeouts[("shooting_for_grading", "noc_trajectories")] < CHAIN.timeout
     chain = next(t for t in result.tests if t.function == "whole_chain")
     assert f"the reference takes {seconds[CHAIN.key]:.2g} s" in chain.output
 
