@@ -236,7 +236,7 @@ def _unpack(archive, target):
                 path.chmod(mode)
 
 
-def build_image(where, archive=None):
+def build_image(where, archive=None, suite=SUITE):
     """Build the image from nothing: debootstrap, the zip in /autograder/source, its setup.sh.
 
     Parameters
@@ -245,6 +245,8 @@ def build_image(where, archive=None):
         An empty folder; the image's root is ``where/rootfs``.
     archive : pathlib.Path, optional
         The autograder zip (default: built from this checkout).
+    suite : str, optional
+        The Debian release (its Python is the one setup.sh finds or installs).
 
     Returns
     -------
@@ -255,7 +257,7 @@ def build_image(where, archive=None):
         archive = where / "autograder.zip"
         build_gradescope_zip(archive)
     tree = where / "rootfs"
-    subprocess.run(["debootstrap", "--variant=minbase", SUITE, str(tree), mirror()],
+    subprocess.run(["debootstrap", "--variant=minbase", suite, str(tree), mirror()],
                    check=True, capture_output=True, timeout=600)
     # What Gradescope's harness does: the zip's contents in source/, run_autograder beside it.
     _unpack(archive, tree / "autograder" / "source")
@@ -272,32 +274,35 @@ def build_image(where, archive=None):
     return Image(tree, seconds, log)
 
 
-def cached_image(archive=None):
-    """The image of this checkout's zip, built once and kept in ``build/gradescope-image/``
+def cached_image(archive=None, suite=SUITE):
+    """The image of this checkout's zip, built once and kept in ``build/gradescope-image/<suite>/``
     (keyed by the zip's contents and the mirror; images of other zips are removed).
 
     Parameters
     ----------
     archive : pathlib.Path, optional
         The autograder zip (default: built from this checkout into the cache).
+    suite : str, optional
+        The Debian release, as for :func:`build_image`.
 
     Returns
     -------
     Image
     """
-    CACHE.mkdir(parents=True, exist_ok=True)
+    cache = CACHE / suite
+    cache.mkdir(parents=True, exist_ok=True)
     if archive is None:
-        archive = CACHE / "autograder.zip"
+        archive = cache / "autograder.zip"
         build_gradescope_zip(archive)
-    key = hashlib.sha256(archive.read_bytes() + f"{SUITE} {mirror()}".encode()).hexdigest()[:16]
-    where, done = CACHE / key, CACHE / key / "built.json"
+    key = hashlib.sha256(archive.read_bytes() + f"{suite} {mirror()}".encode()).hexdigest()[:16]
+    where, done = cache / key, cache / key / "built.json"
     if done.exists():
         record = json.loads(done.read_text())
         return Image(where / "rootfs", record["setup_seconds"], record["log"])
-    for stale in CACHE.iterdir():
+    for stale in cache.iterdir():
         if stale.is_dir():
             shutil.rmtree(stale)
-    image = build_image(where, archive)
+    image = build_image(where, archive, suite)
     done.write_text(json.dumps({"setup_seconds": image.setup_seconds, "log": image.log}))
     return image
 

@@ -153,3 +153,19 @@ def test_hostile_submissions_earn_nothing_in_the_container(image, case, tmp_path
     alone = function_scores(graded.document, isolated_only=True)
     for function in case.honest:
         assert alone[function][0] == alone[function][1] > 0, f"{function} lost points in {case.name}"
+
+
+#: A Debian without Python whose distribution Python is 3.13 (as Ubuntu 24.04's is 3.12, not 3.11):
+#: setup.sh must take apt's python3, and the whole grader work on it.
+OTHER_PYTHON = ("trixie", "3.13")
+
+
+def test_setup_sh_takes_the_distributions_python_when_it_is_not_3_11(tmp_path):
+    suite, version = OTHER_PYTHON
+    built = container.cached_image(suite=suite)
+    MEASURED[f"setup.sh in the chroot, Debian {suite}"] = f"{built.setup_seconds:.1f} s"
+    venv_python = built.tree / "autograder" / "venv" / "bin"
+    assert sorted(p.name for p in venv_python.glob("python3.*")) == [f"python{version}"]
+    graded = graded_in_container(built, files_of(EXAMPLES / "full_marks"), tmp_path)
+    assert graded.document["score"] == 100, graded.document.get("output")
+    MEASURED[f"run_autograder, full_marks, fresh container, Debian {suite}"] = f"{graded.seconds:.1f} s"
