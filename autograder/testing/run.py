@@ -93,16 +93,15 @@ def _score(notebook, test, outcome, bounded=False):
     return _result(notebook, test, min(max(float(score.fraction), 0.0), 1.0), message)
 
 
-def _note_reference_time(results, test, reference):
-    """Say, beside a time-out, how long the reference takes for the same calls."""
+def _reference_time_note(results, test, reference):
+    """What to say after a time-out: how long the reference takes for the same calls (the grader's
+    words, added after the check's message so that bounding the numbers of that message keeps them)."""
     seconds = reference.seconds(test)
-    if seconds is None:
-        return
-    for result in results:
-        if result.status == "timeout":
-            result.message += (f" (the reference takes {seconds:.2g} s for this test's calls, compiling "
-                               f"included; the limit allows {test.limit_factor:g} times that plus "
-                               f"{test.compile_allowance:g} s, at most {test.timeout:g} s)")
+    if seconds is None or not any(result.status == "timeout" for result in results):
+        return ""
+    return (f"\n(A call timed out; the reference takes {seconds:.2g} s for this test's calls, compiling "
+            f"included; the limit allows {test.limit_factor:g} times that plus {test.compile_allowance:g} s, "
+            f"at most {test.timeout:g} s.)")
 
 
 def _failed_in_reference(results):
@@ -223,10 +222,10 @@ def run_tests(notebook, path, tests, sandbox, reference=None, figures=()):
     for test in tests:
         alone, results = own.get(test.key, (None, raw[test.key]))
         raw[test.key] = results
-        _note_reference_time(results, test, reference)
         graded = alone or test
         expected = {} if alone is not None and alone is not test else reference.expected(test)
         result = _score(notebook, graded, Outcome(graded, results, expected), test.key in withheld)
+        result.output += _reference_time_note(results, test, reference)
         if alone is not None:
             result.output += (f"\n(Graded with your own {', '.join(deps[test.function])}: with the reference's "
                               "in their place, your function failed inside them, which is no fault of yours.)")
