@@ -280,8 +280,8 @@ class RecordingSandbox:
         self.sandbox, self.batches = sandbox, batches
         self.reference_sent = set()  # one submission's, as a Sandbox of its own would keep
 
-    def run_batches(self, student, batches):
-        results = self.sandbox.run_batches(student, batches)
+    def run_batches(self, student, batches, until=None):
+        results = self.sandbox.run_batches(student, batches, until)
         for batch, result in zip(batches, results):
             self.batches[_batch_key(student, batch)] = _encode_batch(result)
         return results
@@ -294,7 +294,7 @@ class ReplaySandbox:
         self.recording = recording
         self.reference_sent = set()
 
-    def run_batches(self, student, batches):
+    def run_batches(self, student, batches, until=None):
         keys = [_batch_key(student, batch) for batch in batches]
         missing = sum(key not in self.recording["batches"] for key in keys)
         if missing:

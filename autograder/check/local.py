@@ -82,7 +82,7 @@ class LocalRunner:
         self.scratch = Path(tempfile.mkdtemp(prefix="ch02-check-"))
         self.reference_sent = set()  # as Sandbox's; stays empty: no reference here
 
-    def run_batches(self, student, batches):
+    def run_batches(self, student, batches, until=None):
         """Run batches against the same student code, one after the other.
 
         Parameters
@@ -93,12 +93,17 @@ class LocalRunner:
             Each ``cases`` (and ``reference``, ``from_reference``, ``given``, which must be empty:
             the self-check has no reference).
 
+        until : float, optional
+            The notebook's deadline (``time.monotonic``,
+            :func:`autograder.sandbox.batches.notebook_deadline`): the same for every call that grades
+            one notebook; default a deadline of this call's own.
+
         Returns
         -------
         list of BatchResult
         """
         return run_all(batches, lambda position, results, until: self._run_from(position, student, batches,
-                                                                                 results, until))
+                                                                                 results, until), until)
 
     def _run_from(self, position, student, batches, results, until):
         # JAX computes as in grading: 64-bit, on the CPU (the notebooks' own jax.config calls are

@@ -165,9 +165,15 @@ class Connection:
     output: object
 
 
-def run_all(batches, run_from):
-    """Run every batch, a fresh worker taking over after each fault, within ``NOTEBOOK_WALL``
-    seconds in all: once they have passed, every case not yet run is a time-out.
+def notebook_deadline():
+    """The deadline (``time.monotonic``) of a notebook whose grading starts now: ``NOTEBOOK_WALL``
+    seconds for all the batches of all its ``run_batches`` calls."""
+    return time.monotonic() + NOTEBOOK_WALL
+
+
+def run_all(batches, run_from, until=None):
+    """Run every batch, a fresh worker taking over after each fault, until the deadline: once it
+    has passed, every case not yet run is a time-out.
 
     Parameters
     ----------
@@ -176,6 +182,9 @@ def run_all(batches, run_from):
         ``run_from(position, results, until)``: runs from case ``position = (batch, case)`` in a
         new worker, filling ``results``, until the deadline ``until`` (``time.monotonic``);
         returns where the next worker goes on.
+    until : float, optional
+        The notebook's deadline (``time.monotonic``), shared by every call for the same notebook;
+        default :func:`notebook_deadline`.
 
     Returns
     -------
@@ -183,7 +192,7 @@ def run_all(batches, run_from):
         One per batch.
     """
     results = [BatchResult() for _ in batches]
-    until = time.monotonic() + NOTEBOOK_WALL
+    until = notebook_deadline() if until is None else until
     position = (0, 0)
     while position[0] < len(batches):
         if time.monotonic() >= until:

@@ -680,7 +680,7 @@ class Sandbox:
         return self.run_batches(student, [{"cases": cases, "reference": reference,
                                            "from_reference": from_reference, "given": given}])[0]
 
-    def run_batches(self, student, batches):
+    def run_batches(self, student, batches, until=None):
         """Run batches against the same student code, one after the other, in as few workers as
         faults allow.
 
@@ -697,13 +697,18 @@ class Sandbox:
             Each the keyword arguments of :meth:`run`: ``cases``, ``reference``,
             ``from_reference`` and ``given``.
 
+        until : float, optional
+            The notebook's deadline (``time.monotonic``,
+            :func:`autograder.sandbox.batches.notebook_deadline`): the same for every call that grades
+            one notebook; default a deadline of this call's own.
+
         Returns
         -------
         list of BatchResult
             One per batch.
         """
         return run_all(batches, lambda position, results, until: self._run_from(position, student, batches,
-                                                                                 results, until))
+                                                                                 results, until), until)
 
     def _run_from(self, position, student, batches, results, until):
         """Run from case ``position = (batch, case)`` in a new worker until the deadline ``until``;

@@ -5,6 +5,7 @@ from dataclasses import dataclass, field
 from ..notebooks.extract import extract_definitions
 from ..notebooks.read import NotebookError, code_cells, handed_in, read_notebook
 from ..sandbox import wire
+from ..sandbox.batches import notebook_deadline
 from .budget import OverBudget, within
 from .outcome import Outcome
 from .pictures import draw_all
@@ -156,7 +157,8 @@ def run_tests(notebook, path, tests, sandbox, reference=None, figures=()):
         notebook's kernel ran, for the self-check inside a notebook).
     tests : sequence of autograder.testing.spec.Case
     sandbox : autograder.sandbox.session.Sandbox or autograder.check.local.LocalRunner
-        What runs the student's functions (``run_batches``): confined, or plain child processes;
+        What runs the student's functions (``run_batches``, within one deadline for the notebook):
+        confined, or plain child processes;
         its ``reference_sent`` (a set) gathers the reference functions its workers received.
     reference : autograder.testing.reference.Reference, optional
         The reference's values and code; default :class:`~autograder.testing.reference.NoReference`,
@@ -201,7 +203,8 @@ def run_tests(notebook, path, tests, sandbox, reference=None, figures=()):
 
     batches = [batch(groups[f], deps[f]) for f in order]
     why = dict(zip(order, _reasons([(groups[f], deps[f]) for f in order], sandbox.reference_sent)))
-    ran = sandbox.run_batches(student, batches)
+    until = notebook_deadline()  # one for both runs: the rerun below gets no time of its own
+    ran = sandbox.run_batches(student, batches, until)
     raw = {test.key: shown(results, why[f]) for f, done in zip(order, ran)
            for test, results in zip(groups[f], done.cases)}
     withheld = {test.key for f in order if why[f] for test in groups[f]}
@@ -215,7 +218,7 @@ def run_tests(notebook, path, tests, sandbox, reference=None, figures=()):
     own = {}
     if again:
         [rerun_why] = _reasons([(again, [])], sandbox.reference_sent)
-        [rerun] = sandbox.run_batches(student, [batch(again, [])])
+        [rerun] = sandbox.run_batches(student, [batch(again, [])], until)
         own = {t.key: (t, shown(results, rerun_why)) for t, results in zip(again, rerun.cases)}
         withheld |= {t.key for t in again} if rerun_why else set()
     scored = {}

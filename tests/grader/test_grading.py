@@ -69,7 +69,7 @@ class CallOrderSandbox:
         self.batches, self.result = [], result
         self.reference_sent = set()
 
-    def run_batches(self, student, batches):
+    def run_batches(self, student, batches, until=None):
         results = []
         for batch in batches:
             self.batches.append(({call["function"] for c in batch["cases"] for call in c["calls"]},

@@ -18,13 +18,14 @@ from autograder.grade.expected import ensure_expected, load_expected
 from autograder.grade.hidden import hidden_tests, mutants
 from autograder.grade.hidden import unicycle_optimal_control as hidden
 from autograder.grade.runner import NotebookReference
-from autograder.sandbox.batches import BatchResult, CallResult
+from autograder.sandbox import batches
+from autograder.sandbox.batches import BatchResult, CallResult, run_all
 from autograder.testing import pictures
 from autograder.testing.budget import OverBudget, within
 from autograder.testing.compare import mismatch
 from autograder.testing.outcome import Outcome
 from autograder.testing.reference import NoReference
-from autograder.testing.run import run_tests
+from autograder.testing.run import IN_REFERENCE, run_tests
 from autograder.testing.spec import Call, Case, Figure, Score
 from solutions import unicycle_optimal_control as ref
 
@@ -76,7 +77,7 @@ class FakeSandbox:
         self.result, self.timeouts = result, {}
         self.reference_sent = set()
 
-    def run_batches(self, student, batches):
+    def run_batches(self, student, batches, until=None):
         out = []
         for batch in batches:
             for case in batch["cases"]:
@@ -96,6 +97,38 @@ def test_a_check_past_its_budget_costs_its_own_test_only(tmp_path):
     assert time.monotonic() - started < 10
     assert [t.score for t in result.tests] == [0.0, 1.0]
     assert "stopped after 0.3 s" in result.tests[0].output
+
+
+class FailingInReference:
+    """Runs batches through the real ``run_all``; each worker run takes 1.5 s and every call fails
+    "inside the reference code" (which asks for a rerun with the student's own functions)."""
+
+    def __init__(self):
+        self.reference_sent, self.runs = set(), 0
+
+    def run_batches(self, student, batches, until=None):
+        def run_from(position, results, until):
+            self.runs += 1
+            time.sleep(1.5)
+            failed = CallResult("error", message=f"ValueError: {IN_REFERENCE}")
+            for batch in range(position[0], len(batches)):
+                results[batch].cases.extend([[failed] * len(c["calls"]) for c in batches[batch]["cases"]])
+            return len(batches), 0
+        return run_all(batches, run_from, until)
+
+
+def test_the_rerun_with_the_students_own_functions_shares_the_notebooks_deadline(tmp_path, monkeypatch,
+                                                                                  expected_values):
+    """A notebook's total time limit covers the rerun too: a submission that forces it (the
+    marker is its own text) gets no second ``NOTEBOOK_WALL``."""
+    monkeypatch.setattr(batches, "NOTEBOOK_WALL", 1.0)
+    path = tmp_path / NOTEBOOK.filename
+    nbformat.write(solve_notebook(NOTEBOOK), path)
+    sandbox = FailingInReference()
+    result = run_tests(NOTEBOOK, path, hidden_tests(NOTEBOOK), sandbox, NotebookReference(NOTEBOOK))
+    rerun = [t for t in result.tests if "Graded with your own" in t.output]
+    assert rerun and sandbox.runs == 1  # the rerun found its deadline passed and started no worker
+    assert all("not run: the notebook's total time limit (1 s" in t.output and t.score == 0 for t in rerun)
 
 
 @pytest.mark.slow

@@ -69,7 +69,7 @@ class RaisingSandbox:
     def __init__(self):
         self.reference_sent = set()
 
-    def run_batches(self, student, batches):
+    def run_batches(self, student, batches, until=None):
         error = CallResult("error", message="ValueError: secret", raised="ValueError", where="cell 1, line 2")
         return [BatchResult(cases=[[error] * len(c["calls"]) for c in b["cases"]]) for b in batches]
 
