@@ -7,6 +7,7 @@ from solutions import differentially_flat_planar_quadrotor as ref
 from ...testing.checks import failure, matches_reference, per_call
 from ...testing.compare import as_array, mismatch
 from ...testing.spec import Call, Case, Figure, Mutation, Result, Score
+from ..expected import derived
 
 HOVER_0 = np.zeros(6)
 HOVER_F = np.array([4.0, 0.0, 2.0, 0.0, 0.0, 0.0])
@@ -31,7 +32,9 @@ def _minimum_energies(state_0, state_f, t_f, n_basis):
     return [ref.minimum_acceleration_energy(ends[0][i], ends[1][i], t_f, n_basis) for i in range(2)]
 
 
-MINIMA = [_minimum_energies(*call) for call in ENERGY_CALLS]
+# Exact (rational) minima: 0.6 s of the grader's time, so kept per version (derived).
+MINIMA = derived("differentially_flat_planar_quadrotor.minima",
+                 lambda: [_minimum_energies(*call) for call in ENERGY_CALLS])
 
 # Flat outputs to recover states from: a rest-to-rest plan and a generic pair of polynomials. The
 # plan answers no call (t_f = 3.5 is asked of no planner): these tests run before the planner's,
