@@ -41,6 +41,9 @@ from ..catalog import CH02, REPO_ROOT
 from ..notebooks.source import global_reads
 
 HERE = Path(__file__).resolve().parent
+#: The zygote's matplotlib folder: its font list, made once and kept (setup.sh makes it in
+#: Gradescope's image); a fresh folder cost every zygote 0.2-0.3 s of rebuilding it.
+FONT_CACHE = REPO_ROOT / "build" / "matplotlib"
 #: Memory a worker and its children may hold: their PSS (a page shared by n processes counts 1/n
 #: in each) and what their tmpfs mounts hold. Correct JAX shooting code peaks at 357 MB while it
 #: compiles (the full-marks example, in the Gradescope stand-in); Gradescope's runs set a limit
@@ -515,7 +518,7 @@ class Zygote:
 
     def _environment(self):
         return {"PATH": "/usr/bin:/bin", "HOME": str(self.home), "LANG": "C.UTF-8",
-                "MPLBACKEND": "Agg", "MPLCONFIGDIR": str(self.home / "mpl"), "TMPDIR": str(self.home),
+                "MPLBACKEND": "Agg", "MPLCONFIGDIR": str(FONT_CACHE), "TMPDIR": str(self.home),
                 "PYTHONDONTWRITEBYTECODE": "1", **COMPILATION_ENVIRONMENT,
                 # One thread each: graders run in parallel, and threaded BLAS slows SLSQP tenfold here.
                 "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}

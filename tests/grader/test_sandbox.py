@@ -130,6 +130,22 @@ def test_compiled_programs_are_kept_for_the_next_batch_of_the_same_submission_on
         assert second.run(CACHE_PROBE, [case("cache_files")]).cases[0][0].value == []
 
 
+def test_zygotes_keep_and_reuse_one_font_list(tmp_path, monkeypatch):
+    """matplotlib's font list is made by the first zygote (or setup.sh) and read by the later ones:
+    rebuilding it cost each grading process 0.2-0.3 s."""
+    monkeypatch.setattr(session, "FONT_CACHE", tmp_path / "matplotlib")
+    fonts = []
+    for _ in range(2):
+        zygote = session.Zygote()
+        try:
+            assert zygote._readline() == "ready"
+        finally:
+            zygote.close()
+        [font_list] = (tmp_path / "matplotlib").glob("fontlist-*.json")
+        fonts.append(font_list.stat().st_mtime_ns)
+    assert fonts[0] == fonts[1]
+
+
 def test_a_dead_zygote_is_replaced(sandbox):
     sandbox.zygote.process.kill()
     sandbox.zygote.process.wait()
