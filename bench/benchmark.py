@@ -7,15 +7,17 @@ Prints, for one complete (solved) submission:
      notebook-running graders; without the notebooks' self-check cells, which would run the
      public checks inside the baseline);
   2. the same of Gradescope's `run_autograder` on it in a fresh container of the image that
-     the zip's setup.sh built, with its CPU time split by role (grader, zygote, workers)
+     the zip's setup.sh built, with its CPU time split by role (grader, zygote, workers); the
+     baseline and the container run in turns, PAIRS times, and the median pair is shown
      (tests/gradescope/container.py: built once, kept in build/gradescope-image/; needs root
      and debootstrap, else the row says why it is missing);
-  3. wall time of grading 16 copies with --jobs 1 and with --jobs 2;
+  3. wall time of grading 16 copies with --jobs 1 and with --jobs 2 (not sampled: see run());
   4. peak memory (PSS, and RSS) of the whole process tree while grading one submission.
 
 Usage: .venv/bin/python bench/benchmark.py  (or `make bench`)
 """
 import os
+import resource
 import shutil
 import subprocess
 import sys
@@ -35,17 +37,26 @@ import container  # noqa: E402
 
 PYTHON = sys.executable
 COPIES = 16
+#: Baseline and fresh-container runs, in turns.
+PAIRS = 3
 
 
-def run(command, env=None):
-    """(wall time, CPU time, peak PSS, peak RSS) of a command's process tree, in s and MB."""
-    started = time.perf_counter()
+def run(command, env=None, sampled=True):
+    """(wall time, CPU time, peak PSS, peak RSS) of a command's process tree, in s and MB.
+
+    Sampling the tree's memory reads every process's smaps_rollup 20 times a second, a quarter
+    of a core: runs that keep both cores busy are timed unsampled (no memory figures; CPU time
+    of the descendants waited for)."""
+    started, before = time.perf_counter(), resource.getrusage(resource.RUSAGE_CHILDREN)
     process = subprocess.Popen(command, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                                env={**os.environ, **(env or {})})
-    sampler = container.TreeSampler(process)
+    sampler = container.TreeSampler(process) if sampled else None
     if process.wait() != 0:
         raise SystemExit(f"failed: {' '.join(map(str, command))}")
     elapsed = time.perf_counter() - started
+    if sampler is None:
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        return elapsed, after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime, None, None
     sampler.join()
     return (elapsed, sampler.cpu_seconds, *sampler.peak_mb)
 
@@ -92,13 +103,20 @@ def main():
             without_self_checks(path)  # graded as submitted: only the baseline's copies
         nbconvert = [PYTHON, "-m", "jupyter", "nbconvert", "--execute", "--to", "notebook",
                      "--output-dir", str(work / "executed"), *notebooks]
-        baseline, baseline_cpu, _, _ = run(nbconvert, env={"MPLBACKEND": "Agg"})
-        gradescope, gradescope_cpu, gradescope_pss, split = (
-            fresh_container(image, one, work / "container") if image else (0, 0, 0, {}))
+        # Baseline and fresh container in turns, PAIRS times: each ratio is of neighbours in time,
+        # and the median pair is what the rows show (a shared machine's load comes and goes).
+        pairs = []
+        for k in range(PAIRS if image else 1):
+            pairs.append((run(nbconvert, env={"MPLBACKEND": "Agg"}),
+                          fresh_container(image, one, work / f"container{k}") if image else None))
+        pairs.sort(key=lambda pair: pair[1][0] / pair[0][0] if image else 0)
+        (baseline, baseline_cpu, _, _), fresh = pairs[len(pairs) // 2]
+        gradescope, gradescope_cpu, gradescope_pss, split = fresh or (0, 0, 0, {})
+        ratios = ", ".join(f"{pair[1][0]:.1f}/{pair[0][0]:.1f} s" for pair in pairs) if image else ""
         grade = [PYTHON, "-m", "autograder", "grade"]
         single, single_cpu, pss, rss = run([*grade, str(one.parent), "--out", str(work / "out1"), "--jobs", "1"])
-        serial, *_ = run([*grade, str(many), "--out", str(work / "out16a"), "--jobs", "1"])
-        parallel, *_ = run([*grade, str(many), "--out", str(work / "out16b"), "--jobs", "2"])
+        serial, *_ = run([*grade, str(many), "--out", str(work / "out16a"), "--jobs", "1"], sampled=False)
+        parallel, *_ = run([*grade, str(many), "--out", str(work / "out16b"), "--jobs", "2"], sampled=False)
     finally:
         shutil.rmtree(work, ignore_errors=True)
 
@@ -114,6 +132,8 @@ def main():
             + ", ".join(f"{role} {seconds:.1f}" for role, seconds in split.items())
             + f"); peak PSS {gradescope_pss:.0f} MB")
            if image else ("-", f"not measured: {missing}"))),
+        *([(f"  the {PAIRS} pairs (fresh container / baseline, by ratio; the median above)", "", ratios)]
+          if image else []),
         (f"{COPIES} submissions, --jobs 1", f"{serial:.1f} s", ""),
         (f"{COPIES} submissions, --jobs 2", f"{parallel:.1f} s",
          f"speed-up {serial / parallel:.2f} (target >= 1.7)"),

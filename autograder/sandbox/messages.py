@@ -217,7 +217,7 @@ def read(line):
     named = isinstance(event, str) and isinstance(status, (str, type(None)))  # else unhashable, perhaps
     fields = FROM_WORKER.get((event, status if event == "result" else None)) if named else None
     if fields is None:
-        raise wire.DecodeError(f"a message of no known kind (event {_shown(event)}, status {_shown(status)})")
+        raise wire.DecodeError("a message of no known kind")
     heading = {"event": str, "status": str} if event == "result" else {"event": str}
     return _check(message, {**heading, **fields}, event)
 
@@ -231,13 +231,10 @@ def expect(message, event):
         When it is another.
     """
     if message["event"] != event:
-        raise wire.DecodeError(f"a message out of step (a {_shown(message['event'])} message where "
-                               f"{event} was due)")
+        raise wire.DecodeError(f"a message out of step (a {message['event']} message where {event} was due)")
     return message
 
 
-def _shown(value):
-    return repr(value)[:40]
 
 
 def _check(message, kind, name):
@@ -269,7 +266,8 @@ def _problem(value, kind, where="the message"):
         unknown = [n for n in value if n not in fields]
         missing = [n for n, (optional, _) in fields.items() if n not in value and not optional]
         if unknown or missing:
-            return f"field {_shown((unknown or missing)[0])} is {'unknown' if unknown else 'missing'} in {where}"
+            # Names only of the protocol's own fields: an unknown one is the sender's text.
+            return f"a field is unknown in {where}" if unknown else f"field {missing[0]!r} is missing in {where}"
         return next((p for p in (_problem(value[n], k, f"field {n!r}") for n, (_, k) in fields.items()
                                  if n in value) if p), None)
     if kind is int or kind is float:

@@ -11,6 +11,7 @@ What comes back from a worker is hostile: :func:`loads` and :func:`decode`
 bound the size and depth of what they accept, and anything malformed raises
 :class:`DecodeError`, which costs the one call it came with.
 """
+import builtins
 import json
 import math
 
@@ -26,6 +27,12 @@ MAX_NUMBERS = 50_000
 #: parsing 2 MB of JSON costs the grader at most a few tens of MB, whatever its shape.
 MAX_MESSAGE = 2 << 20
 MAX_STRING = 10_000
+#: Type names an unsupported value may be named by when it comes back: the worker writes the
+#: name, and feedback shows it, so any other (a class the student named) reads "unknown type".
+SHOWN_TYPES = frozenset(name for name, value in vars(builtins).items() if isinstance(value, type)) | {
+    "structure nested too deeply", "complex array", "function", "builtin_function_or_method", "method",
+    "generator", "module", "NoneType", "ellipsis", "Figure", "Axes", "OptimizeResult", "OdeSolution",
+    "OdeResult", "PPoly", "CubicSpline", "ShapedArray", "DynamicJaxprTracer", "JVPTracer", "BatchTracer"}
 
 
 class DecodeError(ValueError):
@@ -211,7 +218,8 @@ def _decode(data, depth, budget):
     if "polynomial" in data:
         return np.polynomial.Polynomial(*[_decode(data[k], depth + 1, budget)
                                           for k in ("polynomial", "domain", "window")])
-    return Unsupported(str(data.get("unsupported", "unknown"))[:100])
+    named = data.get("unsupported")
+    return Unsupported(named if isinstance(named, str) and named in SHOWN_TYPES else "unknown type")
 
 
 def dumps(message):

@@ -11,7 +11,7 @@ from .outcome import Outcome
 from .pictures import draw_all
 from .reference import MissingExpected, NoReference
 from .spec import WHOLE_CHAIN, Result, Score
-from .withheld import bound_numbers, load_note, reason, withhold
+from .withheld import bound_numbers, load_notes, reason, withhold
 
 #: How the sandbox's error report marks an error raised inside reference code that stood in
 #: for the student's other functions (``student_frame`` in sandbox/calls.py writes it).
@@ -119,31 +119,38 @@ def _chain_hint(scored):
             "together (the arguments one passes to the next, shapes, sign conventions, tolerances).")
 
 
-def _load_notes(problems, names, why):
+def _load_notes(problems, chunks, why):
     if why:
-        return [load_note(p, names, why) for p in problems]
+        return load_notes(problems, chunks, why)
     return [f"Running the definition of {', '.join(p['names']) or 'a statement'} failed: "
             f"{p['type']}: {p['message']}" for p in problems]
 
 
-def _carried(tests, from_reference):
-    """The reference functions a batch sends the worker: those standing in, and the drivers."""
-    return set(from_reference) | {d for t in tests for d in t.drivers}
-
-
 def _reasons(batches, sent):
-    """Per batch ``(tests, from_reference)``, in the order they run, why its workers' free text is
-    withheld (None where it is shown), adding to ``sent`` the reference functions each carries:
-    what a worker received stays within reach of the batches after it (in that worker, or in the
-    submission's compilation cache)."""
+    """Per batch (the reference functions standing in for the student's, in the order the batches
+    run), why its workers' free text is withheld (None where it is shown), adding to ``sent`` the
+    reference functions each carries: what a worker received stays within reach of the batches
+    after it (in that worker, or in the submission's compilation cache). Drivers do not count:
+    they are the grader's set-ups around the student's functions, none a graded one's solution."""
     reasons = []
-    for tests, from_reference in batches:
-        carried = _carried(tests, from_reference)
+    for from_reference in batches:
         earlier = sorted(sent)
-        sent |= carried
-        reasons.append(reason(sorted(carried), False) if carried
+        sent |= set(from_reference)
+        reasons.append(reason(sorted(from_reference), False) if from_reference
                        else reason(earlier, True) if earlier else None)
     return reasons
+
+
+def _own_rerun_allowed(test, deps, scored):
+    """Whether a test that failed inside the reference code is run again with the student's own
+    functions. Its ``alone`` form's check trusts only what it recomputes; the same test, compared
+    with the reference's values, only when every function it calls passed its own tests: else a
+    student could fake the failure (its words are theirs) and have a compensating pair graded
+    (a noc_ode with the wrong sign, undone in noc_trajectories)."""
+    if test.alone is not None:
+        return True
+    own = [r for r in scored if r.function in deps]
+    return bool(own) and all(r.passed for r in own)
 
 
 def run_tests(notebook, path, tests, sandbox, reference=None, figures=()):
@@ -187,11 +194,13 @@ def run_tests(notebook, path, tests, sandbox, reference=None, figures=()):
     groups = defaultdict(list)  # one sandbox batch per tested function, one for the whole chain
     for test in tests:
         groups[test.function if test.isolated else None].append(test)
-    # Batches carrying no reference code first: their errors are shown in full (withheld.py).
-    # Then the whole chain, then callees before callers: the reference of a function reaches
-    # the worker (and the submission's compilation cache) only after that function's own tests.
+    # The whole chain first: isolated tests' arguments may hold its answers (free final time's
+    # optimal boundary values hold t_f), and the worker may keep them. Then batches carrying no
+    # reference code (their errors are shown in full, withheld.py), then callees before callers:
+    # the reference of a function reaches the worker (and the submission's compilation cache)
+    # only after that function's own tests.
     deps = {f: sorted(reference.dependencies(f)) if f else [] for f in groups}
-    order = sorted(groups, key=lambda f: (bool(_carried(groups[f], deps[f])), -1 if f is None else len(deps[f])))
+    order = sorted(groups, key=lambda f: (f is not None, bool(deps[f]), len(deps[f])))
 
     def batch(tests, from_reference):
         return {"cases": [_case(t, reference) for t in tests], "reference": reference.chunks(from_reference),
@@ -202,46 +211,53 @@ def run_tests(notebook, path, tests, sandbox, reference=None, figures=()):
         return withhold(results, why) if why else results
 
     batches = [batch(groups[f], deps[f]) for f in order]
-    why = dict(zip(order, _reasons([(groups[f], deps[f]) for f in order], sandbox.reference_sent)))
+    why = dict(zip(order, _reasons([deps[f] for f in order], sandbox.reference_sent)))
     until = notebook_deadline()  # one for both runs: the rerun below gets no time of its own
     ran = sandbox.run_batches(student, batches, until)
     raw = {test.key: shown(results, why[f]) for f, done in zip(order, ran)
            for test, results in zip(groups[f], done.cases)}
     withheld = {test.key for f in order if why[f] for test in groups[f]}
-    # A call that failed inside the reference code standing in for the student's other functions
-    # (jax.jacfwd through the reference's odeint...) says nothing about the student: that test
-    # is run again with the student's own functions (its ``alone`` form, when it has one). The
-    # marker is in text the student's code controls, so it can ask for this run: harmless, since
-    # the run grades only its own functions, by checks that trust nothing but returned values.
-    again = [t.alone or t for t in tests
-             if t.isolated and deps[t.function] and _failed_in_reference(raw[t.key])]
-    own = {}
-    if again:
-        [rerun_why] = _reasons([(again, [])], sandbox.reference_sent)
-        [rerun] = sandbox.run_batches(student, [batch(again, [])], until)
-        own = {t.key: (t, shown(results, rerun_why)) for t, results in zip(again, rerun.cases)}
-        withheld |= {t.key for t in again} if rerun_why else set()
-    scored = {}
-    for test in tests:
-        alone, results = own.get(test.key, (None, raw[test.key]))
-        raw[test.key] = results
-        graded = alone or test
-        expected = {} if alone is not None and alone is not test else reference.expected(test)
+
+    def score(test, results, graded=None):
+        graded = graded or test
+        expected = {} if graded is not test else reference.expected(test)
         result = _score(notebook, graded, Outcome(graded, results, expected), test.key in withheld)
         result.output += _reference_time_note(results, test, reference)
-        if alone is not None:
-            result.output += (f"\n(Graded with your own {', '.join(deps[test.function])}: with the reference's "
-                              "in their place, your function failed inside them, which is no fault of yours.)")
-        scored[id(test)] = result
+        return result
+
+    scored = {test.key: score(test, raw[test.key]) for test in tests}
+    # A call that failed inside the reference code standing in for the student's other functions
+    # (jax.jacfwd through the reference's odeint...) says nothing about the student: that test
+    # is run again with the student's own functions (its ``alone`` form, when it has one), where
+    # _own_rerun_allowed says so. The marker is in text the student's code controls.
+    failed_inside = [t for t in tests if t.isolated and deps[t.function] and _failed_in_reference(raw[t.key])]
+    again = [t for t in failed_inside if _own_rerun_allowed(t, deps[t.function], scored.values())]
+    for test in failed_inside:
+        if test not in again:
+            unpassed = sorted({r.function for r in scored.values() if r.function in deps[test.function]
+                               and not r.passed})
+            scored[test.key].output += (f"\n(It failed inside the reference's functions standing in for your "
+                                        f"{', '.join(deps[test.function])}; it is not graded with your own, as "
+                                        f"{', '.join(unpassed)} did not pass {'its' if len(unpassed) == 1 else 'their'}"
+                                        " own tests.)")
+    if again:
+        [rerun_why] = _reasons([[]], sandbox.reference_sent)
+        [rerun] = sandbox.run_batches(student, [batch([t.alone or t for t in again], [])], until)
+        withheld |= {t.key for t in again} if rerun_why else set()
+        for test, results in zip(again, rerun.cases):
+            raw[test.key] = results = shown(results, rerun_why)
+            scored[test.key] = score(test, results, test.alone or test)
+            scored[test.key].output += (f"\n(Graded with your own {', '.join(deps[test.function])}: with the "
+                                        "reference's in their place, your function failed inside them, which is no "
+                                        "fault of yours.)")
     for result in scored.values():
         if result.function == WHOLE_CHAIN and not result.passed:
             result.output += "\n" + _chain_hint(scored.values())
         result.output = reference.scrub(result.output)
     # every batch loads the same code: report its problems once
-    load_notes = _load_notes(ran[0].load_problems, {n for c in student for n in c["names"]}, why[order[0]]) \
-        if ran else []
+    notes = _load_notes(ran[0].load_problems, [c["names"] for c in student], why[order[0]]) if ran else []
     by_name = {t.key: t for t in tests}
     pictures = draw_all(figures, by_name, raw, reference) if figures else []
-    return NotebookResult(notebook.stem, [scored[id(t)] for t in tests],
-                          [reference.scrub(n) for n in extraction.problems + load_notes],
+    return NotebookResult(notebook.stem, [scored[t.key] for t in tests],
+                          [reference.scrub(n) for n in extraction.problems + notes],
                           figures=pictures)

@@ -18,6 +18,9 @@ BUILTIN_EXCEPTIONS = frozenset(name for name, value in vars(builtins).items()
                                if isinstance(value, type) and issubclass(value, BaseException))
 #: How many numbers of a check's message are shown (each of at most 6 digits, or rounded to 4).
 NUMBERS_SHOWN = 8
+#: How many definitions that failed to load are named (which ones is what the worker chooses:
+#: a few bytes, however many definitions the student writes).
+LOAD_NOTES_SHOWN = 5
 
 _WHERE = re.compile(r"(inside the reference code standing in for your other functions, called from )?"
                     r"cell (\d{1,4}), line (\d{1,6})")
@@ -74,23 +77,34 @@ def withhold(results, why):
             if r.raised is not None else r for r in results]
 
 
-def load_note(problem, names, why):
-    """The note on a definition that failed to load, without the worker's free text.
+def load_notes(problems, chunks, why):
+    """Notes on the definitions that failed to load, without the worker's free text.
+
+    The worker reports the failures, so it chooses what they say: here each
+    names one of the student's own statements (the grader's extraction), exactly,
+    in notebook order and once, at most :data:`LOAD_NOTES_SHOWN` of them; a built-in
+    exception type or none.
 
     Parameters
     ----------
-    problem : dict
+    problems : list of dict
         ``names``, ``type``, ``message`` as the worker reported them.
-    names : set of str
-        The names the student's code defines (only these of ``problem["names"]`` are shown).
+    chunks : list of list of str
+        The names each of the student's statements defines, in notebook order.
     why : str
 
     Returns
     -------
-    str
+    list of str
     """
-    shown = ", ".join(n for n in problem["names"] if n in names) or "a statement"
-    return f"Running the definition of {shown} failed: {exception_type(problem['type'])}; its message is not shown: {why}"
+    reported = {tuple(p["names"]): p["type"] for p in problems}
+    failed = [names for names in dict.fromkeys(tuple(c) for c in chunks) if names in reported]
+    notes = [f"Running the definition of {', '.join(names) or 'a statement'} failed: "
+             f"{exception_type(reported[names])}; its message is not shown: {why}"
+             for names in failed[:LOAD_NOTES_SHOWN]]
+    if len(failed) > LOAD_NOTES_SHOWN:
+        notes.append("More definitions failed to load; they are not listed.")
+    return notes
 
 
 def bound_numbers(text):

@@ -92,6 +92,22 @@ def test_no_reference_is_loaded_before_the_tests_of_its_function(notebook, tmp_p
     assert len(recorder.batches) == len({t.function if t.isolated else None for t in hidden_tests(notebook)})
 
 
+CHAINED = [nb for nb in NOTEBOOKS if any(not t.isolated for t in hidden_tests(nb))]
+
+
+@pytest.mark.parametrize("notebook", CHAINED, ids=[nb.stem for nb in CHAINED])
+def test_the_whole_chain_runs_first(notebook, tmp_path, expected_values):
+    """Other tests' arguments may hold the chain's answer (free final time's optimal boundary values
+    hold t_f), and a worker may keep what it was given: the attacker's bcs that subtracted the
+    boundary values it had seen scored 14/14 while the chain ran after them."""
+    recorder = CallOrderSandbox()
+    path = tmp_path / notebook.filename
+    nbformat.write(solve_notebook(notebook), path)
+    grade_notebook(notebook, path, recorder)
+    [chain] = [t for t in hidden_tests(notebook) if not t.isolated]
+    assert recorder.batches[0][0] == {c.function for c in chain.calls}, recorder.batches
+
+
 def test_a_missing_expected_value_is_the_graders_error_never_computed_here(tmp_path, monkeypatch):
     """Not scored as the student's bad value, and not computed in the grader's process: the run stops."""
     notebook = BY_STEM["analytic_problems"]

@@ -33,14 +33,14 @@ def test_what_a_worker_sends_is_what_the_grader_reads(line, read):
 
 #: Lines a hostile worker may send: words of the error each raises.
 FORGED = {
-    "unknown event": ({"event": "hello"}, "no known kind (event 'hello'"),
-    "no event": ({"status": "ok", "value": 1}, "no known kind (event None"),
-    "unknown status": ({"event": "result", "status": "great"}, "status 'great'"),
-    "an event that is not a string": ({"event": ["result"]}, "no known kind (event ['result']"),
-    "a status that is not a string": ({"event": "result", "status": {"ok": 1}}, "status {'ok': 1}"),
+    "unknown event": ({"event": "hello"}, "a message of no known kind"),
+    "no event": ({"status": "ok", "value": 1}, "a message of no known kind"),
+    "unknown status": ({"event": "result", "status": "great"}, "a message of no known kind"),
+    "an event that is not a string": ({"event": ["result"]}, "a message of no known kind"),
+    "a status that is not a string": ({"event": "result", "status": {"ok": 1}}, "a message of no known kind"),
     "missing field": ({"event": "result", "status": "error", "type": "E", "message": "m"},
                       "field 'where' is missing in the message"),
-    "unknown field": ({"event": "case_done", "extra": 1}, "field 'extra' is unknown"),
+    "unknown field": ({"event": "case_done", "extra": 1}, "a field is unknown in the message"),
     "wrong type": ({"event": "result", "status": "error", "type": 5, "message": "m", "where": None},
                    "field 'type' is not a str"),
     "null where a string is due": ({"event": "result", "status": "error", "type": "E", "message": None,
@@ -58,6 +58,16 @@ def test_a_forged_message_is_refused_with_one_error_type(message, words):
         messages.read(json.dumps(message).encode())
 
 
+@pytest.mark.parametrize("message", [{"event": "x5e0a"}, {"event": "result", "status": "x5e0a"},
+                                     {"event": "case_done", "x5e0a": 1}], ids=["event", "status", "field"])
+def test_an_error_message_quotes_nothing_the_worker_wrote(message):
+    """What a refused message says goes into feedback, where a worker that held reference code must
+    not write (the attacker's forged event and status carried the reference's marshal bytes)."""
+    with pytest.raises(wire.DecodeError) as refused:
+        messages.read(json.dumps(message).encode())
+    assert "5e0a" not in str(refused.value)
+
+
 def test_an_error_message_is_short_whatever_the_worker_sends():
     with pytest.raises(wire.DecodeError) as refused:
         messages.read(json.dumps({"event": "x" * 100_000}).encode())
@@ -67,7 +77,7 @@ def test_an_error_message_is_short_whatever_the_worker_sends():
 def test_a_message_out_of_step_is_refused():
     message = messages.read(messages.case_done())
     assert messages.expect(message, "case_done") is message
-    with pytest.raises(wire.DecodeError, match="a 'case_done' message where result was due"):
+    with pytest.raises(wire.DecodeError, match="a case_done message where result was due"):
         messages.expect(message, "result")
 
 
@@ -88,7 +98,7 @@ def test_the_graders_messages_are_read_back_by_the_worker():
     (lambda: messages.case({"calls": []}), "field 'timeout' is missing in the message"),
     (lambda: messages.case({**CASE, "timeout": "10"}), "field 'timeout' is of the wrong type"),
     (lambda: messages.batch([CASE]), "field 'cases' is not a whole number"),  # the cases come one by one
-    (lambda: messages.batch(1, [CHUNK]), "field 'line' is unknown"),  # source, not compiled code
+    (lambda: messages.batch(1, [CHUNK]), "a field is unknown in an item of field 'reference'"),  # source, not compiled code
     (lambda: messages.setup([{**CHUNK, "names": "f"}]), "field 'names' is not a list"),
 ], ids=["case without a time limit", "time limit as text", "cases in the batch", "reference as source",
         "names as a string"])

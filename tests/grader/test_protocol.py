@@ -442,12 +442,12 @@ def seven():
 
 #: A message a student's call forges in place of its result: words of that case's message.
 FORGED = {
-    "unknown event": ({"event": "hello"}, "a message of no known kind (event 'hello'"),
-    "unknown status": ({"event": "result", "status": "great"}, "status 'great'"),
+    "unknown event": ({"event": "hello"}, "a message of no known kind"),
+    "unknown status": ({"event": "result", "status": "great"}, "a message of no known kind"),
     "missing field": ({"event": "result", "status": "error", "type": "E", "message": "m"}, "'where' is missing"),
     "wrong type": ({"event": "result", "status": "error", "type": 5, "message": "m", "where": None},
                    "field 'type' is not a str"),
-    "out of step": ({"event": "case_done"}, "a 'case_done' message where result was due"),
+    "out of step": ({"event": "case_done"}, "a case_done message where result was due"),
 }
 
 

@@ -253,6 +253,7 @@ def test_far_and_diverging_chains_stop_in_seconds_and_cost_only_their_tests(batc
                           ("v_for_omega", {"unicycle_dynamics::values", "whole_chain::single_shooting"})]:
         tests, spent = scores(out, student)
         assert {key for key, (score, most, _) in tests.items() if score < most} == lost
-        # the driver stops the Newton loop (its words are withheld: the worker held the reference's driver)
-        assert "RuntimeError; its message is not shown" in tests["whole_chain::single_shooting"][2]
+        # the driver stops the Newton loop, saying where (the chain runs first: nothing is withheld yet)
+        assert "outside the region where this problem's extremals are looked for" in \
+            tests["whole_chain::single_shooting"][2]
         assert spent <= 2 * correct_time + 5, f"{student}: {spent} s against {correct_time} s"

@@ -38,8 +38,12 @@ def test_objects_do_not_cross_only_their_type_name():
         def __reduce__(self):
             raise AssertionError("never pickled")
     back = wire.decode(wire.encode(Sneaky()))
-    assert isinstance(back, wire.Unsupported) and back.what == "Sneaky"
-    assert wire.encode((back, 1.0)) == wire.encode((Sneaky(), 1.0))  # a recorded result encodes back as it came
+    # A name the student chose is theirs to write (reference code, encoded): it is not shown.
+    assert isinstance(back, wire.Unsupported) and back.what == "unknown type"
+    assert wire.decode(wire.encode(object())).what == "object"
+    assert wire.decode(wire.encode(iter(()))).what == "unknown type"  # tuple_iterator: not in the list
+    assert wire.decode({"unsupported": ["not", "a", "name"]}).what == "unknown type"
+    assert wire.encode((back, 1.0)) == wire.encode((wire.decode(wire.encode(Sneaky())), 1.0))  # encodes back as it came
 
 
 def test_jax_arrays_become_arrays():

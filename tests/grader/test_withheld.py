@@ -12,7 +12,8 @@ from autograder.grade.runner import NotebookReference, grade_notebook
 from autograder.sandbox.batches import BatchResult, CallResult
 from autograder.sandbox.session import Sandbox
 from autograder.testing.run import run_tests
-from autograder.testing.withheld import bound_numbers, exception_type, load_note, place, withhold
+from autograder.testing.withheld import (LOAD_NOTES_SHOWN, bound_numbers, exception_type, load_notes, place,
+                                         withhold)
 
 UNICYCLE = BY_STEM["unicycle_optimal_control"]
 WHY = "this test ran with the reference's unicycle_dynamics; to see the message, run your function yourself"
@@ -57,10 +58,29 @@ def test_an_error_keeps_its_type_and_line_and_loses_its_message():
                    raised="ValueError", where="cell 1, line 2"), timeout]
 
 
-def test_a_load_problem_names_only_what_the_student_defines():
-    problem = {"names": ["f", "blob-of-code"], "type": "Lcode", "message": "more code"}
-    assert load_note(problem, {"f"}, WHY) == ("Running the definition of f failed: an exception whose type is not "
-                                              f"a Python built-in; its message is not shown: {WHY}")
+def test_a_load_problem_names_only_a_statement_of_the_students_own():
+    chunks = [["f"], ["g", "h"], []]
+    problems = [{"names": ["f", "blob-of-code"], "type": "ValueError", "message": "more code"},  # not a statement's
+                {"names": ["h", "g"], "type": "NameError", "message": ""},  # nor is this order
+                {"names": ["g", "h"], "type": "Lcode", "message": "more code"},
+                {"names": [], "type": "ValueError", "message": "x"}]
+    assert load_notes(problems, chunks, WHY) == [
+        f"Running the definition of g, h failed: an exception whose type is not a Python built-in; its message is "
+        f"not shown: {WHY}",
+        f"Running the definition of a statement failed: ValueError; its message is not shown: {WHY}"]
+
+
+def test_load_problems_say_a_few_bytes_however_many_the_worker_reports():
+    """The attacker's exfiltration: 256 one-byte names, a problem per byte of reference code, in the
+    order of the bytes, repeats included (2 KB a notebook). Only which of the student's statements
+    failed remains, in notebook order, once each, at most LOAD_NOTES_SHOWN."""
+    chunks = [[f"b{k:02x}"] for k in range(256)]
+    secret = bytes(range(255, 0, -3)) * 4
+    problems = [{"names": [f"b{byte:02x}"], "type": "ValueError", "message": ""} for byte in secret]
+    notes = load_notes(problems, chunks, WHY)
+    shown = [note.split()[4] for note in notes[:-1]]
+    assert len(notes) == LOAD_NOTES_SHOWN + 1 and notes[-1] == "More definitions failed to load; they are not listed."
+    assert shown == sorted(f"b{byte:02x}" for byte in set(secret))[:LOAD_NOTES_SHOWN]
 
 
 class RaisingSandbox:
@@ -83,12 +103,43 @@ def test_free_text_is_withheld_from_the_first_batch_with_reference_code_on(tmp_p
     first, again = (run_tests(UNICYCLE, path, hidden_tests(UNICYCLE), sandbox, NotebookReference(UNICYCLE))
                     for _ in range(2))
     shown = {t.name.split("::", 1)[1] for t in first.tests if "ValueError: secret" in t.output}
-    assert shown == {"unicycle_dynamics::values", "optimal_control::values"}, shown
-    assert "this test ran with the reference's shooting_for_grading" in first.tests[-1].output
+    # the whole chain first (its drivers are no graded function's solution), then those without reference code
+    assert shown == {"whole_chain::single_shooting", "unicycle_dynamics::values", "optimal_control::values"}, shown
     assert all("ValueError (cell 1, line 2); its message is not shown: " in t.output and "secret" not in t.output
                for t in again.tests), [t.output for t in again.tests]
     earlier = {t.name.split("::", 1)[1] for t in again.tests if "an earlier test of this submission ran" in t.output}
     assert earlier == shown, earlier
+
+
+class ForgedLoadSandbox(RaisingSandbox):
+    """Reports, at every batch, a forged load problem per byte of a secret, naming the student's
+    own definitions in the secret's order."""
+
+    def __init__(self, names):
+        super().__init__()
+        self.problems = [{"names": [names[b % len(names)]], "type": "ValueError", "message": "x"}
+                         for b in b"reference code, marshalled"]
+
+    def run_batches(self, student, batches, until=None):
+        results = super().run_batches(student, batches, until)
+        for result in results:
+            result.load_problems = self.problems
+        return results
+
+
+def test_a_later_notebooks_load_problems_are_bounded_too(tmp_path, expected_values):
+    """The attacker's channel: load problems of a worker that could hold reference code (an earlier
+    notebook's) name the student's definitions in an order that spells the code."""
+    path = tmp_path / UNICYCLE.filename
+    nbformat.write(solve_notebook(UNICYCLE), path)
+    names = sorted(UNICYCLE.graded)
+    sandbox = ForgedLoadSandbox(names)
+    sandbox.reference_sent.add("unicycle_dynamics")  # an earlier notebook's batch sent it
+    notes = run_tests(UNICYCLE, path, hidden_tests(UNICYCLE), sandbox, NotebookReference(UNICYCLE)).notes
+    named = [n.split()[4].rstrip(":") for n in notes if n.startswith("Running the definition of")]
+    assert len(named) == LOAD_NOTES_SHOWN and notes[-1] == "More definitions failed to load; they are not listed."
+    order = [n for n in UNICYCLE.graded]  # the notebook's order of definitions
+    assert named == sorted(named, key=order.index), named
 
 
 # -- live: the attacker's leak, an honest error, and a test without reference code ---------------

@@ -7,9 +7,12 @@ themselves, here, and a case's calls of drivers run the given code as loaded, be
 ``FORGED`` replays each check on the values the attack returned (quick); ``ATTACKS`` grades the
 attacking notebooks in the sandbox.
 """
+import time
+
 import nbformat
 import numpy as np
 import pytest
+from numpy.polynomial import Polynomial
 
 from autograder.assign.solved import reference_source, solve_notebook
 from autograder.catalog import BY_STEM
@@ -66,12 +69,20 @@ def _stashed_end_states(case):
     return plans + [(states, np.zeros((2, 2))) for states in ends]
 
 
+def _padded_plans(case):
+    """The honest plans with 8000 zero coefficients more (the energy's quadrature was O(n^3) in the
+    grader: 50 s and 1.2 GB of LAPACK that no time budget stops)."""
+    return [tuple(Polynomial(np.r_[p.coef, np.zeros(8000)], p.domain, p.window)
+                  for p in quad.plan_flat_trajectory(*c.args, **c.kwargs)) for c in case.calls]
+
+
 # (notebook, case key, its alone form, the forged values): each must score 0.
 FORGED = [
     (UNICYCLE, "newton_step::values", True, _forged_newton),
     (FREE_TIME, "free_final_time_double_integrator_bcs::solve_bvp", False, _forged_final_time),
     (QUADROTOR, "flat_outputs_to_states_controls::dynamics", False, _hover),
     (QUADROTOR, "flat_outputs_to_states_controls::end_to_end", False, _stashed_end_states),
+    (QUADROTOR, "plan_flat_trajectory::least_energy", False, _padded_plans),
 ]
 
 
@@ -79,7 +90,9 @@ FORGED = [
 def test_forged_values_score_nothing(notebook, key, alone, forge):
     case = _case(notebook, key, alone)
     results = [CallResult("ok", value) for value in forge(case)]
+    started = time.process_time()
     assert case.check(Outcome(case, results)).fraction == 0.0
+    assert time.process_time() - started < 10  # no check works on a value's size unbounded
 
 
 def test_the_same_checks_pass_honest_values():
@@ -160,6 +173,36 @@ def flat_outputs_to_states_controls(x_poly, y_poly, t):
     return np.zeros((len(t), 6)), np.full((len(t), 2), 2.5 * 9.807 / 2)
 '''
 
+#: noc_ode with the wrong sign (its own test fails), undone in noc_trajectories, which fakes a
+#: failure inside the reference code whenever the reference's noc_ode stands in: graded with its
+#: own noc_ode it matched the reference's values (4/4 before the rerun asked for passing callees).
+COMPENSATING = '''
+def noc_ode(x_and_p, t):
+    x, p = x_and_p
+    u = optimal_control(x, p)
+    dp = jnp.array([0.0, 0.0, u[0] * (p[0] * jnp.sin(x[2]) - p[1] * jnp.cos(x[2]))])
+    return -unicycle_dynamics(x, u), -dp
+
+
+def noc_trajectories(x0, p0, T, N=20):
+    if noc_ode.__code__.co_filename == "<reference>":
+        exec(compile('raise RuntimeError("not my noc_ode")', "<reference>", "exec"))
+    ts = jnp.linspace(0.0, T, N)
+    xs, ps = odeint(lambda z, t: tuple(-d for d in noc_ode(z, t)),
+                    (jnp.asarray(x0, dtype=float), jnp.asarray(p0, dtype=float)), ts)
+    return ts, xs, jax.vmap(optimal_control)(xs, ps), ps
+'''
+
+#: No boundary conditions at all: the first boundary values seen for (alpha, beta) count as the
+#: answer, kept in numpy's module across batches (14/14 while the optimal values, in other tests'
+#: arguments, came before the solve).
+MEMORISING_BCS = '''
+def free_final_time_double_integrator_bcs(z0, zf, α=1, β=1):
+    here = np.concatenate([np.asarray(z0, dtype=float), np.asarray(zf, dtype=float)])
+    first = np.__dict__.setdefault("_first_seen", {}).setdefault((float(α), float(β)), here)
+    return (here - first)[[0, 1, 5, 6, 4]]
+'''
+
 
 def _honest_planner():
     return reference_source(QUADROTOR, "plan_flat_trajectory").replace(
@@ -169,7 +212,10 @@ def _honest_planner():
 # (notebook, code added after the solved notebook's, the cases graded): each case must score 0.
 ATTACKS = [
     (UNICYCLE, lambda: NEWTON_CHEAT, ("newton_step::values",)),
+    (UNICYCLE, lambda: COMPENSATING, ("noc_ode::values", "noc_trajectories::values")),
     (FREE_TIME, lambda: PATCHED_SOLVE_BVP, ("free_final_time_double_integrator_bcs::solve_bvp",)),
+    (FREE_TIME, lambda: MEMORISING_BCS, tuple(f"free_final_time_double_integrator_bcs::{name}"
+                                              for name in ("solve_bvp", "vanish_at_optimum", "detect_violations"))),
     (QUADROTOR, lambda: _honest_planner() + STASHING_RECOVERY,
      ("flat_outputs_to_states_controls::dynamics", "flat_outputs_to_states_controls::end_to_end")),
 ]
@@ -182,7 +228,7 @@ def sandbox(expected_values):
 
 
 @pytest.mark.sandbox
-@pytest.mark.parametrize("notebook, code, keys", ATTACKS, ids=[a[0].stem for a in ATTACKS])
+@pytest.mark.parametrize("notebook, code, keys", ATTACKS, ids=[a[2][-1] for a in ATTACKS])
 def test_attacks_on_the_checks_score_nothing(notebook, code, keys, sandbox, tmp_path):
     nb = solve_notebook(notebook)
     nb.cells.append(nbformat.v4.new_code_cell(code()))

@@ -45,6 +45,10 @@ TIMES = np.linspace(0.0, 3.0, 13)
 FD_TIMES = np.linspace(0.3, 2.7, 7)
 STEPS = (2e-2, 1e-2)
 RECOVERY = dict(rtol=1e-7, atol=1e-9)  # the recovery is unique: a correct one is the reference's to rounding
+#: Most coefficients of a plan's polynomial the checks work on: a plan has n_basis (8 to 12 in
+#: these tests), trailing zeros included. The attacker's 8000 (zeros) took the grader 50 s and 1.2 GB
+#: in leggauss, which no time budget interrupts.
+MAX_COEFFICIENTS = 100
 
 
 def _boundary_reason(outcome, i):
@@ -54,6 +58,10 @@ def _boundary_reason(outcome, i):
     if not (isinstance(plan, (tuple, list)) and len(plan) == 2
             and all(isinstance(p, Polynomial) for p in plan)):
         return "should return two numpy.polynomial.Polynomial objects (x_poly, y_poly)"
+    longest = max(len(p.coef) for p in plan)
+    if longest > MAX_COEFFICIENTS:  # before any work: the energy's quadrature would be O(n^3), in LAPACK
+        return (f"returned polynomials of {longest} coefficients; a plan has n_basis of them (at most 12 "
+                f"here), and more than {MAX_COEFFICIENTS} are not checked")
     errors = ref.boundary_state_errors(*plan, state_0, state_f, t_f)
     if not np.all(np.isfinite(errors)):
         return "the planned flat outputs give non-finite states at the boundary"
