@@ -11,8 +11,10 @@ Prints, for one complete (solved) submission:
      baseline and the container run in turns, PAIRS times, and the median pair is shown
      (tests/gradescope/container.py: built once, kept in build/gradescope-image/; needs root
      and debootstrap, else the row says why it is missing);
-  3. wall time of grading 16 copies with --jobs 1 and with --jobs 2 (not sampled: see run());
-  4. peak memory (PSS, and RSS) of the whole process tree while grading one submission.
+  3. wall time of grading 16 copies with --jobs 1 and with --jobs 2;
+  4. peak memory (PSS, and RSS) of the whole process tree while grading one submission, and in
+     the fresh container, each in a run of its own (sampling memory slows what it samples: times
+     are measured unsampled, see run()).
 
 Usage: .venv/bin/python bench/benchmark.py  (or `make bench`)
 """
@@ -41,12 +43,13 @@ COPIES = 16
 PAIRS = 3
 
 
-def run(command, env=None, sampled=True):
+def run(command, env=None, sampled=False):
     """(wall time, CPU time, peak PSS, peak RSS) of a command's process tree, in s and MB.
 
-    Sampling the tree's memory reads every process's smaps_rollup 20 times a second, a quarter
-    of a core: runs that keep both cores busy are timed unsampled (no memory figures; CPU time
-    of the descendants waited for)."""
+    Sampling the tree's memory reads every process's smaps_rollup 20 times a second: a quarter
+    of a core, and the lock of each sampled process's memory map (container.TreeSampler), so
+    timings are taken unsampled (no memory figures; CPU time of the descendants waited for) and
+    memory in runs of its own."""
     started, before = time.perf_counter(), resource.getrusage(resource.RUSAGE_CHILDREN)
     process = subprocess.Popen(command, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                                env={**os.environ, **(env or {})})
@@ -71,10 +74,11 @@ def without_self_checks(path):
     nbformat.write(notebook, path)
 
 
-def fresh_container(image, submission, scratch):
+def fresh_container(image, submission, scratch, memory=False):
     """run_autograder on a submission folder in a fresh container of ``image``: (wall, CPU, peak PSS,
-    CPU split by role)."""
-    graded = container.grade(image, {p.name: p.read_bytes() for p in submission.iterdir()}, scratch)
+    CPU split by role); the memory sampled only when asked (it slows what it samples)."""
+    graded = container.grade(image, {p.name: p.read_bytes() for p in submission.iterdir()}, scratch,
+                             memory=memory)
     if graded.document["score"] != 100:
         raise SystemExit(f"the solved submission scored {graded.document['score']} in the container")
     return graded.seconds, graded.cpu_seconds, graded.peak_pss_mb, graded.cpu_split
@@ -111,12 +115,14 @@ def main():
                           fresh_container(image, one, work / f"container{k}") if image else None))
         pairs.sort(key=lambda pair: pair[1][0] / pair[0][0] if image else 0)
         (baseline, baseline_cpu, _, _), fresh = pairs[len(pairs) // 2]
-        gradescope, gradescope_cpu, gradescope_pss, split = fresh or (0, 0, 0, {})
+        gradescope, gradescope_cpu, _, split = fresh or (0, 0, 0, {})
+        gradescope_pss = fresh_container(image, one, work / "container-memory", memory=True)[2] if image else 0
         ratios = ", ".join(f"{pair[1][0]:.1f}/{pair[0][0]:.1f} s" for pair in pairs) if image else ""
         grade = [PYTHON, "-m", "autograder", "grade"]
-        single, single_cpu, pss, rss = run([*grade, str(one.parent), "--out", str(work / "out1"), "--jobs", "1"])
-        serial, *_ = run([*grade, str(many), "--out", str(work / "out16a"), "--jobs", "1"], sampled=False)
-        parallel, *_ = run([*grade, str(many), "--out", str(work / "out16b"), "--jobs", "2"], sampled=False)
+        single, single_cpu, *_ = run([*grade, str(one.parent), "--out", str(work / "out1"), "--jobs", "1"])
+        *_, pss, rss = run([*grade, str(one.parent), "--out", str(work / "out1m"), "--jobs", "1"], sampled=True)
+        serial, *_ = run([*grade, str(many), "--out", str(work / "out16a"), "--jobs", "1"])
+        parallel, *_ = run([*grade, str(many), "--out", str(work / "out16b"), "--jobs", "2"])
     finally:
         shutil.rmtree(work, ignore_errors=True)
 

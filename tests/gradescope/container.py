@@ -166,11 +166,16 @@ class TreeSampler(threading.Thread):
     process : subprocess.Popen
     period : float
         Seconds between samples.
+    memory : bool
+        Sample memory too. Reading a process's smaps_rollup takes its memory map's lock and
+        costs milliseconds for a JAX process: sampled 20 times a second, the full-marks
+        submission took 13.5-14 s in a fresh container against 11.8 s unsampled. Timings
+        are taken with ``memory=False`` (peaks then read 0).
     """
 
-    def __init__(self, process, period=0.05):
+    def __init__(self, process, period=0.05, memory=True):
         super().__init__(daemon=True)
-        self.process, self.period = process, period
+        self.process, self.period, self.memory = process, period, memory
         self.peak_pss_kb = self.peak_rss_kb = 0
         self.at_peak, self.processes, self.cpu = [], {}, {}
         self.start()
@@ -183,7 +188,7 @@ class TreeSampler(threading.Thread):
                     self.processes[pid] = _seen(pid)
                 except (OSError, ValueError, AttributeError):
                     continue
-                sample.append((*memory_kb(pid), self.processes[pid].command))
+                sample.append((*(memory_kb(pid) if self.memory else (0, 0)), self.processes[pid].command))
                 self.cpu[pid] = max(self.cpu.get(pid, 0.0), cpu_seconds(pid))
             pss, rss = sum(s[0] for s in sample), sum(s[1] for s in sample)
             if pss > self.peak_pss_kb:
@@ -328,7 +333,7 @@ class Graded:
     output: str
 
 
-def grade(image, files, scratch, timeout=600):
+def grade(image, files, scratch, timeout=600, memory=True):
     """Grade one submission with ``/autograder/run_autograder`` in a fresh copy of the image.
 
     Parameters
@@ -340,6 +345,8 @@ def grade(image, files, scratch, timeout=600):
         A new folder for the copy's upper layer (removed afterwards).
     timeout : float
         Seconds (Gradescope's default limit is 10 minutes).
+    memory : bool
+        Sample the tree's memory (see :class:`TreeSampler`: it slows what it samples).
 
     Returns
     -------
@@ -353,7 +360,7 @@ def grade(image, files, scratch, timeout=600):
         started = time.monotonic()
         run = enter(image.tree, ["/autograder/run_autograder"], upper=scratch, cwd="/autograder",
                     stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        sampler = TreeSampler(run)
+        sampler = TreeSampler(run, memory=memory)
         output, _ = run.communicate(timeout=timeout)
         seconds = time.monotonic() - started
         sampler.join()
