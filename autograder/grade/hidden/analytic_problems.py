@@ -10,6 +10,7 @@ from ...testing.spec import Call, Case, Figure, Mutation, Score
 
 GRID = np.linspace(0.0, 1.0, 41)
 EL_TIMES = np.linspace(0.1, 0.9, 9)
+REACHES = 1e-4  # |x(1)| allowed for the control of Problem 2 (its quadrature is off by 5e-6)
 
 
 def _sampled(function, helper, *args):
@@ -61,16 +62,28 @@ def _dynamics_check(outcome):
 
 
 def _cost_check(outcome):
+    """Problem 2: the student's u steers xdot = 2 x + u from x(0) = 2 to x(1) = 0, at the least cost.
+
+    Both are needed: the cost alone does not tell u* from -u* or from u*(1 - t). x(1) is the
+    dynamics integrated with the student's u by variation of constants,
+    x(1) = e^2 x(0) + int_0^1 e^{2 (1 - t)} u(t) dt (exact for this linear system; the
+    trapezoidal rule on the dense grid is off by 5e-6 for u*). A control that reaches x(1) = 0
+    at the cost J* is u*: for such controls J(u) - J* = int (u - u*)^2 dt.
+    """
     why = failure(outcome.student[0])
     if why:
         return Score(0.0, why)
     u = np.asarray(outcome.student[0].value, dtype=float)
-    t = np.linspace(0.0, 1.0, u.size)
+    t = _DENSE
     if u.shape != t.shape:
         return Score(0.0, "returned an array of another shape than the input times")
+    x_final = float(2.0 * np.exp(2.0) + np.trapezoid(np.exp(2.0 * (1.0 - t)) * u, t))
+    if not abs(x_final) <= REACHES:
+        return Score(0.0, f"your u*(t) does not steer xdot = 2x + u from x(0) = 2 to x(1) = 0 "
+                          f"(it ends at x(1) = {x_final:.3g})")
     cost = float(np.trapezoid(u**2, t))
     return Score(1.0) if abs(cost - ref.MIN_EFFORT_COST) <= 1e-4 * ref.MIN_EFFORT_COST else \
-        Score(0.0, "the cost J = int u^2 dt of your control is not the minimum")
+        Score(0.0, "your u*(t) reaches x(1) = 0, but its cost J = int u^2 dt is not the minimum")
 
 
 _ZERMELO_CASES = [(x0, y0, v, beta) for x0, y0 in [(3.0, 4.0), (-2.0, 1.5), (5.0, -1.0), (0.0, 2.0)]
@@ -97,7 +110,8 @@ TESTS = (
          (Call("min_effort_state", (GRID[1:-1] - 1e-5,)), Call("min_effort_state", (GRID[1:-1] + 1e-5,)),
           Call("min_effort_state", (GRID[1:-1],)), Call("min_effort_control", (GRID[1:-1],))),
          _dynamics_check, isolated=False),
-    Case("min_effort_control", "cost", "The cost of your u*(t) equals the minimum cost J*.", 1,
+    Case("min_effort_control", "cost",
+         "Your u*(t) steers xdot = 2x + u from x(0) = 2 to x(1) = 0 (integrated) at the minimum cost J*.", 1,
          (Call("min_effort_control", (_DENSE,)),), _cost_check),
     Case("zermelo_min_time", "cases",
          "The transfer time for several starting points, speeds and currents (beta = 0 included).", 4,
