@@ -354,7 +354,7 @@ def test_a_worker_never_holds_a_later_cases_arguments(sandbox, runner):
 ZERMELO = BY_STEM["zermelos_problem"]
 #: No solver: the warm starts the worker can reach (its own calls', a later case's, the grader's
 #: batch message), kept across batches in numpy's module, and their mirror images.
-LEAKER = textwrap.dedent("""
+SEARCHING_LEAKER = textwrap.dedent("""
     import gc
 
     def _leaked(own):
@@ -394,9 +394,45 @@ LEAKER = textwrap.dedent("""
     """)
 
 
-def test_no_argument_of_a_case_answers_a_case(sandbox, tmp_path, expected_values):
+#: No solver: undoes a structured nudge of the warm starts (the one the grader used before,
+#: 0.03 cos(2.4 i + 0.5) clipped 0.03 inside the bound, which this recovered the optima from
+#: exactly: 8 of 18 points), keeps what it finds across batches, and answers with it.
+INVERTING_LEAKER = textwrap.dedent("""
+    def _learned():
+        return np.__dict__.setdefault("_zermelo_learned", {})
+
+    def _rollout(u, t_f):
+        h, x, y = t_f / len(u), [0.0], [0.0]
+        for ui in u:
+            x.append(x[-1] + h * (v * np.cos(ui) + flow(y[-1])))
+            y.append(y[-1] + h * v * np.sin(ui))
+        return np.array(x), np.array(y)
+
+    def _answer(t_f, N, u_max, guess):
+        if guess is not None:
+            nudged = np.asarray(guess, dtype=float)[-N:]
+            for bound in (1.0, 0.75):
+                u = nudged - 0.03 * np.cos(2.4 * np.arange(N) + 0.5)
+                clipped = np.abs(np.abs(nudged) - (bound - 0.03)) < 1e-9
+                u[clipped] = np.sign(nudged[clipped]) * bound
+                x, y = _rollout(u, t_f)
+                if np.max(np.abs(u)) <= bound + 1e-12 and abs(x[-1] - M) < 1e-6 and abs(y[-1] - l) < 1e-6:
+                    _learned()[(float(t_f), N, bound)] = u
+        return _learned().get((float(t_f), N, u_max), np.zeros(N))
+
+    def zermelo_direct_collocation(t_f, N, u_max=1.0, z0=None, verbose=True):
+        u = _answer(t_f, N, u_max, z0)
+        return (*_rollout(u, t_f), u)
+
+    def zermelo_direct_shooting(t_f, N, u_max=1.0, u0=None, verbose=True):
+        return _answer(t_f, N, u_max, u0)
+    """)
+
+
+@pytest.mark.parametrize("leaker", [SEARCHING_LEAKER, INVERTING_LEAKER], ids=["searching", "inverting"])
+def test_no_argument_of_a_case_answers_a_case(leaker, sandbox, tmp_path, expected_values):
     nb = solve_notebook(ZERMELO)
-    nb.cells.append(nbformat.v4.new_code_cell(LEAKER))
+    nb.cells.append(nbformat.v4.new_code_cell(leaker))
     path = tmp_path / ZERMELO.filename
     nbformat.write(nb, path)
     result = grade_notebook(ZERMELO, path, sandbox, pictures=False)

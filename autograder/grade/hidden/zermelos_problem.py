@@ -12,15 +12,18 @@ gives a slightly lower cost). Dynamics and boundary conditions stay strict.
 Warm starts are graded on whether the solver starts where it is told: the
 problem for (10, 20, 0.75) has two optima, mirror images (u_i -> u_{N-1-i}),
 0.26 apart. Started near the one the default guess does not reach, a correct
-solver ends there (measured: within 1e-5 for SLSQP and trust-constr, in
-collocation and shooting; 1.5e-4 for the alternative's SLSQP without gradients,
-5.3e-3 with the course's 1e-3 loosening); one that ignores its guess returns the other.
+solver ends there (measured: within 2e-6 for the reference's SLSQP, in collocation
+and shooting; 8.8e-4 for the alternative's SLSQP without gradients, 5.6e-3 with the
+course's 1e-3 loosening); one that ignores its guess returns the other.
 
 No argument of any call is an answer: the worker keeps whatever it likes between
 cases and batches, so an optimum among the inputs (a warm start) would answer the
-call it belongs to, or another test's, for a student who returns it. The warm starts
-are optima moved by ``NUDGE`` (within the bounds), the states their Euler rollout,
-which misses the target: returned unchanged, they are not feasible.
+call it belongs to, or another test's, for a student who returns it (the warm
+starts are near optima of (10, 20, 1) and (10, 20, 0.75), which the solve tests
+ask too). The warm starts are optima moved by up to ``NUDGE`` (within the bounds,
+pseudo-randomly: see ``_near``), the states their Euler rollout, which misses the
+target by 0.11 to 0.15 (their mirror images too): returned unchanged, or undone by
+any rule that does not know the hidden seed, they are not feasible.
 """
 import numpy as np
 
@@ -39,10 +42,17 @@ STAYS = 5e-2         # how far from the optimum by its warm start a solver may e
 NUDGE = 3e-2         # how far a warm start is from an optimum (the alternatives converge from 0.05, not from 0.1)
 
 
-def _near(u, u_max):
-    """Controls ``NUDGE`` away from ``u`` (kept that far inside the bounds): a warm start, not an answer."""
-    nudged = u + NUDGE * np.cos(2.4 * np.arange(len(u)) + 0.5)
-    return np.clip(nudged, NUDGE - u_max, u_max - NUDGE)
+def _near(u, u_max, seed):
+    """Controls within ``NUDGE`` of ``u``: a warm start, not an answer.
+
+    Each entry moves by a pseudo-random amount (between a third of ``NUDGE`` and ``NUDGE``, from
+    ``seed``) in a pseudo-random direction, turned inward where outward would come within a third of
+    ``NUDGE`` of a bound: nothing clips, so no entry shows that the optimum sits on a bound there,
+    and without the hidden module's seed the steps cannot be undone.
+    """
+    rng = np.random.default_rng(seed)
+    step = rng.uniform(NUDGE / 3, NUDGE, len(u)) * rng.choice([-1.0, 1.0], len(u))
+    return np.where(np.abs(u + step) > u_max - NUDGE / 3, u - step, u + step)
 
 
 def _collocation_guess(u, t_f):
@@ -155,8 +165,8 @@ _U_DEFAULT, _U_WIDE = derived("zermelos_problem.warm_starts", lambda: [
     ref.zermelo_direct_collocation(*SETTINGS[1], verbose=False)[2],
     ref.zermelo_direct_collocation(*SETTINGS[0], verbose=False)[2]])
 _U_MIRROR = _U_DEFAULT[::-1].copy()
-_NEAR_MIRROR = _near(_U_MIRROR, SETTINGS[1][2])
-_NEAR_WIDE = _collocation_guess(_near(_U_WIDE, 1.0), SETTINGS[0][0])
+_NEAR_MIRROR = _near(_U_MIRROR, SETTINGS[1][2], seed=23)
+_NEAR_WIDE = _collocation_guess(_near(_U_WIDE, 1.0, seed=31), SETTINGS[0][0])
 
 TESTS = (
     _solver_test("zermelo_direct_collocation", "solve",
