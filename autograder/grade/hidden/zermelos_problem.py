@@ -12,9 +12,12 @@ gives a slightly lower cost). Dynamics and boundary conditions stay strict.
 Warm starts are graded on whether the solver starts where it is told: the
 problem for (10, 20, 0.75) has two optima, mirror images (u_i -> u_{N-1-i}),
 0.26 apart. Started near the one the default guess does not reach, a correct
-solver ends there (measured: within 2e-6 for the reference's SLSQP, in collocation
-and shooting; 8.8e-4 for the alternative's SLSQP without gradients, 5.6e-3 with the
-course's 1e-3 loosening); one that ignores its guess returns the other.
+solver ends there (measured: within 2e-6 for the reference's SLSQP and 1.4e-5 for
+trust-constr at its defaults, in collocation and shooting; 8.8e-4 for the
+alternative's SLSQP without gradients, 5.6e-3 with the course's 1e-3 loosening);
+one that ignores its guess returns the other. A solver that stops early (trust-constr
+with bounds on the end states, which always hold with equality) ends near neither
+and is told to check it converged.
 
 No argument of any call is an answer: the worker keeps whatever it likes between
 cases and batches, so an optimum among the inputs (a warm start) would answer the
@@ -40,6 +43,8 @@ SLACK = 1e-3         # violation of the state and control bounds allowed (the co
 OPTIMAL = 1e-3       # relative excess cost allowed over the optimum
 STAYS = 5e-2         # how far from the optimum by its warm start a solver may end (10 x the widest correct one)
 NUDGE = 3e-2         # how far a warm start is from an optimum (the alternatives converge from 0.05, not from 0.1)
+STOPPED = ("did the solver stop before the optimum? Read its message (trust-constr, an interior-point method, "
+           "stalls on bounds that always hold with equality, such as on the fixed end states) or tighten its tolerances")
 
 
 def _near(u, u_max, seed):
@@ -93,12 +98,15 @@ def _grade_trajectory(x, y, u, setting, optimum, start=None):
                 f"loosening); the cost is compared with the optimum of the loosened problem")
     excess = (report["cost"] - optimum) / optimum
     if excess > OPTIMAL:
-        return 0.5, "; ".join(filter(None, [f"feasible, but the cost is {100 * excess:.2g}% above the optimum", note]))
+        return 0.5, "; ".join(filter(None, [f"feasible, but the cost is {100 * excess:.2g}% above the optimum: "
+                                            f"{STOPPED}", note]))
     if start is not None:
         moved = float(np.max(np.abs(u - start)))
         if moved > STAYS:
-            return 0.0, (f"started near an optimum, your solver ended {moved:.2g} away from it "
-                         "(at another optimum): is the initial guess you were given used?")
+            # The problem is symmetric: the mirror image of the optimum started near is the other one.
+            where = ("at the other optimum: is the initial guess you were given used?"
+                     if np.max(np.abs(u - start[::-1])) <= STAYS else f"at no optimum: {STOPPED}")
+            return 0.0, f"started near an optimum, your solver ended {moved:.2g} away from it, {where}"
     return 1.0, note
 
 
