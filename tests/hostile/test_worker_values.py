@@ -20,11 +20,13 @@ from autograder.sandbox.batches import CallResult
 from autograder.sandbox.session import Sandbox
 from autograder.testing.outcome import Outcome
 from autograder.testing.run import run_tests
+from solutions import analytic_problems as analytic
 from solutions import differentially_flat_planar_quadrotor as quad
 from solutions import free_final_time_optimal_control as ff
 
-UNICYCLE, FREE_TIME, QUADROTOR = (BY_STEM[s] for s in ("unicycle_optimal_control", "free_final_time_optimal_control",
-                                                       "differentially_flat_planar_quadrotor"))
+UNICYCLE, FREE_TIME, QUADROTOR, ANALYTIC = (BY_STEM[s] for s in (
+    "unicycle_optimal_control", "free_final_time_optimal_control", "differentially_flat_planar_quadrotor",
+    "analytic_problems"))
 
 
 def _case(notebook, key, alone=False):
@@ -66,12 +68,24 @@ def _stashed_end_states(case):
     return plans + [(states, np.zeros((2, 2))) for states in ends]
 
 
+def _negated_control(case):
+    """-u* (the "sign of the control" mutant): the least cost J*, reaching x(1) = 4 e^2."""
+    return [-analytic.min_effort_control(*c.args) for c in case.calls]
+
+
+def _reversed_control(case):
+    """u*(1 - t): the least cost J*, reaching x(1) = 6.6."""
+    return [analytic.min_effort_control(1.0 - c.args[0]) for c in case.calls]
+
+
 # (notebook, case key, its alone form, the forged values): each must score 0.
 FORGED = [
     (UNICYCLE, "newton_step::values", True, _forged_newton),
     (FREE_TIME, "free_final_time_double_integrator_bcs::solve_bvp", False, _forged_final_time),
     (QUADROTOR, "flat_outputs_to_states_controls::dynamics", False, _hover),
     (QUADROTOR, "flat_outputs_to_states_controls::end_to_end", False, _stashed_end_states),
+    (ANALYTIC, "min_effort_control::cost", False, _negated_control),
+    (ANALYTIC, "min_effort_control::cost", False, _reversed_control),
 ]
 
 
@@ -97,6 +111,9 @@ def test_the_same_checks_pass_honest_values():
     recovery = _case(QUADROTOR, "flat_outputs_to_states_controls::dynamics")
     honest = [CallResult("ok", quad.flat_outputs_to_states_controls(*c.args)) for c in recovery.calls]
     assert recovery.check(Outcome(recovery, honest)).fraction == 1.0
+    cost = _case(ANALYTIC, "min_effort_control::cost")
+    honest = [CallResult("ok", analytic.min_effort_control(*c.args)) for c in cost.calls]
+    assert cost.check(Outcome(cost, honest)).fraction == 1.0
 
 
 NEWTON_CHEAT = '''
