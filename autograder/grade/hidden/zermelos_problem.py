@@ -23,10 +23,15 @@ No argument of any call is an answer: the worker keeps whatever it likes between
 cases and batches, so an optimum among the inputs (a warm start) would answer the
 call it belongs to, or another test's, for a student who returns it (the warm
 starts are near optima of (10, 20, 1) and (10, 20, 0.75), which the solve tests
-ask too). The warm starts are optima moved by up to ``NUDGE`` (within the bounds,
-pseudo-randomly: see ``_near``), the states their Euler rollout, which misses the
-target by 0.11 to 0.15 (their mirror images too): returned unchanged, or undone by
-any rule that does not know the hidden seed, they are not feasible.
+ask too). The warm starts are optima moved (within the bounds, pseudo-randomly: see
+``_near``) by up to ``NUDGE`` or, the one that need not stay, ``FAR``, the states
+their Euler rollout, which misses the target by 0.15 to 0.57 (their mirror images
+too): returned unchanged, or undone by any rule that does not know the hidden seed,
+they are not feasible. Made feasible by Gauss-Newton steps on the terminal condition
+alone (no optimiser), the one from ``FAR`` costs 1.6 % more than the optimum (at
+least 1 % over 30 seeds), the one near the mirror image 0.13 % (above ``OPTIMAL``;
+for other seeds as little as 0.006 %: ``NUDGE`` cannot grow, the alternatives stay
+from it, not from 0.1).
 """
 import numpy as np
 
@@ -43,21 +48,22 @@ SLACK = 1e-3         # violation of the state and control bounds allowed (the co
 OPTIMAL = 1e-3       # relative excess cost allowed over the optimum
 STAYS = 5e-2         # how far from the optimum by its warm start a solver may end (10 x the widest correct one)
 NUDGE = 3e-2         # how far a warm start is from an optimum (the alternatives converge from 0.05, not from 0.1)
+FAR = 0.15           # how far the warm start from near the solution for u_max = 1 is from it (it may end anywhere)
 STOPPED = ("did the solver stop before the optimum? Read its message (trust-constr, an interior-point method, "
            "stalls on bounds that always hold with equality, such as on the fixed end states) or tighten its tolerances")
 
 
-def _near(u, u_max, seed):
-    """Controls within ``NUDGE`` of ``u``: a warm start, not an answer.
+def _near(u, u_max, seed, size=NUDGE):
+    """Controls within ``size`` of ``u``: a warm start, not an answer.
 
-    Each entry moves by a pseudo-random amount (between a third of ``NUDGE`` and ``NUDGE``, from
+    Each entry moves by a pseudo-random amount (between a third of ``size`` and ``size``, from
     ``seed``) in a pseudo-random direction, turned inward where outward would come within a third of
-    ``NUDGE`` of a bound: nothing clips, so no entry shows that the optimum sits on a bound there,
+    ``size`` of a bound: nothing clips, so no entry shows that the optimum sits on a bound there,
     and without the hidden module's seed the steps cannot be undone.
     """
     rng = np.random.default_rng(seed)
-    step = rng.uniform(NUDGE / 3, NUDGE, len(u)) * rng.choice([-1.0, 1.0], len(u))
-    return np.where(np.abs(u + step) > u_max - NUDGE / 3, u - step, u + step)
+    step = rng.uniform(size / 3, size, len(u)) * rng.choice([-1.0, 1.0], len(u))
+    return np.where(np.abs(u + step) > u_max - size / 3, u - step, u + step)
 
 
 def _collocation_guess(u, t_f):
@@ -174,7 +180,7 @@ _U_DEFAULT, _U_WIDE = derived("zermelos_problem.warm_starts", lambda: [
     ref.zermelo_direct_collocation(*SETTINGS[0], verbose=False)[2]])
 _U_MIRROR = _U_DEFAULT[::-1].copy()
 _NEAR_MIRROR = _near(_U_MIRROR, SETTINGS[1][2], seed=23)
-_NEAR_WIDE = _collocation_guess(_near(_U_WIDE, 1.0, seed=31), SETTINGS[0][0])
+_NEAR_WIDE = _collocation_guess(_near(_U_WIDE, 1.0, seed=31, size=FAR), SETTINGS[0][0])
 
 TESTS = (
     _solver_test("zermelo_direct_collocation", "solve",
