@@ -12,15 +12,26 @@ gives a slightly lower cost). Dynamics and boundary conditions stay strict.
 Warm starts are graded on whether the solver starts where it is told: the
 problem for (10, 20, 0.75) has two optima, mirror images (u_i -> u_{N-1-i}),
 0.26 apart. Started near the one the default guess does not reach, a correct
-solver ends there (measured: within 1e-5 for SLSQP and trust-constr, in
-collocation and shooting; 1.5e-4 for the alternative's SLSQP without gradients,
-5.3e-3 with the course's 1e-3 loosening); one that ignores its guess returns the other.
+solver ends there (measured: within 2e-6 for the reference's SLSQP and 1.4e-5 for
+trust-constr at its defaults, in collocation and shooting; 8.8e-4 for the
+alternative's SLSQP without gradients, 5.6e-3 with the course's 1e-3 loosening);
+one that ignores its guess returns the other. A solver that stops early (trust-constr
+with bounds on the end states, which always hold with equality) ends near neither
+and is told to check it converged.
 
 No argument of any call is an answer: the worker keeps whatever it likes between
 cases and batches, so an optimum among the inputs (a warm start) would answer the
-call it belongs to, or another test's, for a student who returns it. The warm starts
-are optima moved by ``NUDGE`` (within the bounds), the states their Euler rollout,
-which misses the target: returned unchanged, they are not feasible.
+call it belongs to, or another test's, for a student who returns it (the warm
+starts are near optima of (10, 20, 1) and (10, 20, 0.75), which the solve tests
+ask too). The warm starts are optima moved (within the bounds, pseudo-randomly: see
+``_near``) by up to ``NUDGE`` or, the one that need not stay, ``FAR``, the states
+their Euler rollout, which misses the target by 0.15 to 0.57 (their mirror images
+too): returned unchanged, or undone by any rule that does not know the hidden seed,
+they are not feasible. Made feasible by Gauss-Newton steps on the terminal condition
+alone (no optimiser), the one from ``FAR`` costs 1.6 % more than the optimum (at
+least 1 % over 30 seeds), the one near the mirror image 0.13 % (above ``OPTIMAL``;
+for other seeds as little as 0.006 %: ``NUDGE`` cannot grow, the alternatives stay
+from it, not from 0.1).
 """
 import numpy as np
 
@@ -37,12 +48,22 @@ SLACK = 1e-3         # violation of the state and control bounds allowed (the co
 OPTIMAL = 1e-3       # relative excess cost allowed over the optimum
 STAYS = 5e-2         # how far from the optimum by its warm start a solver may end (10 x the widest correct one)
 NUDGE = 3e-2         # how far a warm start is from an optimum (the alternatives converge from 0.05, not from 0.1)
+FAR = 0.15           # how far the warm start from near the solution for u_max = 1 is from it (it may end anywhere)
+STOPPED = ("did the solver stop before the optimum? Read its message (trust-constr, an interior-point method, "
+           "stalls on bounds that always hold with equality, such as on the fixed end states) or tighten its tolerances")
 
 
-def _near(u, u_max):
-    """Controls ``NUDGE`` away from ``u`` (kept that far inside the bounds): a warm start, not an answer."""
-    nudged = u + NUDGE * np.cos(2.4 * np.arange(len(u)) + 0.5)
-    return np.clip(nudged, NUDGE - u_max, u_max - NUDGE)
+def _near(u, u_max, seed, size=NUDGE):
+    """Controls within ``size`` of ``u``: a warm start, not an answer.
+
+    Each entry moves by a pseudo-random amount (between a third of ``size`` and ``size``, from
+    ``seed``) in a pseudo-random direction, turned inward where outward would come within a third of
+    ``size`` of a bound: nothing clips, so no entry shows that the optimum sits on a bound there,
+    and without the hidden module's seed the steps cannot be undone.
+    """
+    rng = np.random.default_rng(seed)
+    step = rng.uniform(size / 3, size, len(u)) * rng.choice([-1.0, 1.0], len(u))
+    return np.where(np.abs(u + step) > u_max - size / 3, u - step, u + step)
 
 
 def _collocation_guess(u, t_f):
@@ -83,12 +104,15 @@ def _grade_trajectory(x, y, u, setting, optimum, start=None):
                 f"loosening); the cost is compared with the optimum of the loosened problem")
     excess = (report["cost"] - optimum) / optimum
     if excess > OPTIMAL:
-        return 0.5, "; ".join(filter(None, [f"feasible, but the cost is {100 * excess:.2g}% above the optimum", note]))
+        return 0.5, "; ".join(filter(None, [f"feasible, but the cost is {100 * excess:.2g}% above the optimum: "
+                                            f"{STOPPED}", note]))
     if start is not None:
         moved = float(np.max(np.abs(u - start)))
         if moved > STAYS:
-            return 0.0, (f"started near an optimum, your solver ended {moved:.2g} away from it "
-                         "(at another optimum): is the initial guess you were given used?")
+            # The problem is symmetric: the mirror image of the optimum started near is the other one.
+            where = ("at the other optimum: is the initial guess you were given used?"
+                     if np.max(np.abs(u - start[::-1])) <= STAYS else f"at no optimum: {STOPPED}")
+            return 0.0, f"started near an optimum, your solver ended {moved:.2g} away from it, {where}"
     return 1.0, note
 
 
@@ -155,8 +179,8 @@ _U_DEFAULT, _U_WIDE = derived("zermelos_problem.warm_starts", lambda: [
     ref.zermelo_direct_collocation(*SETTINGS[1], verbose=False)[2],
     ref.zermelo_direct_collocation(*SETTINGS[0], verbose=False)[2]])
 _U_MIRROR = _U_DEFAULT[::-1].copy()
-_NEAR_MIRROR = _near(_U_MIRROR, SETTINGS[1][2])
-_NEAR_WIDE = _collocation_guess(_near(_U_WIDE, 1.0), SETTINGS[0][0])
+_NEAR_MIRROR = _near(_U_MIRROR, SETTINGS[1][2], seed=23)
+_NEAR_WIDE = _collocation_guess(_near(_U_WIDE, 1.0, seed=31, size=FAR), SETTINGS[0][0])
 
 TESTS = (
     _solver_test("zermelo_direct_collocation", "solve",
