@@ -191,16 +191,19 @@ def run_tests(notebook, path, tests, sandbox, reference=None, figures=()):
     extraction = extract_definitions(cells)
     student = [c.as_dict() for c in extraction.chunks]
 
-    groups = defaultdict(list)  # one sandbox batch per tested function, one for the whole chain
+    # One sandbox batch per tested function (two where some of its tests' arguments reveal answers),
+    # one for the whole chain; keyed (function or None, reveals).
+    groups = defaultdict(list)
     for test in tests:
-        groups[test.function if test.isolated else None].append(test)
-    # The whole chain first: isolated tests' arguments may hold its answers (free final time's
-    # optimal boundary values hold t_f), and the worker may keep them. Then batches carrying no
-    # reference code (their errors are shown in full, withheld.py), then callees before callers:
-    # the reference of a function reaches the worker (and the submission's compilation cache)
-    # only after that function's own tests.
-    deps = {f: sorted(reference.dependencies(f)) if f else [] for f in groups}
-    order = sorted(groups, key=lambda f: (f is not None, bool(deps[f]), len(deps[f])))
+        groups[(test.function if test.isolated else None, test.reveals)].append(test)
+    # What a worker was given it may keep, so tests whose arguments lie near answers (warm starts
+    # near optima) run after every test that asks for one, and the whole chain first (free final
+    # time's optimal boundary values hold its t_f). Then batches carrying no reference code (their
+    # errors are shown in full, withheld.py), then callees before callers: the reference of a
+    # function reaches the worker (and the submission's compilation cache) only after that
+    # function's own tests.
+    deps = {t.function: sorted(reference.dependencies(t.function)) if t.isolated else [] for t in tests}
+    order = sorted(groups, key=lambda g: (g[1], g[0] is not None, bool(deps.get(g[0])), len(deps.get(g[0], []))))
 
     def batch(tests, from_reference):
         return {"cases": [_case(t, reference) for t in tests], "reference": reference.chunks(from_reference),
@@ -210,8 +213,8 @@ def run_tests(notebook, path, tests, sandbox, reference=None, figures=()):
     def shown(results, why):
         return withhold(results, why) if why else results
 
-    batches = [batch(groups[f], deps[f]) for f in order]
-    why = dict(zip(order, _reasons([deps[f] for f in order], sandbox.reference_sent)))
+    batches = [batch(groups[g], deps.get(g[0], [])) for g in order]
+    why = dict(zip(order, _reasons([deps.get(g[0], []) for g in order], sandbox.reference_sent)))
     until = notebook_deadline()  # one for both runs: the rerun below gets no time of its own
     ran = sandbox.run_batches(student, batches, until)
     raw = {test.key: shown(results, why[f]) for f, done in zip(order, ran)

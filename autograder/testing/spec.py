@@ -113,6 +113,10 @@ class Case:
         Seconds the check may compute on the student's values in the grader.
     limit_factor, compile_allowance : float
         How the sandbox's time limit is sized from the reference's time.
+    reveals : bool
+        Its arguments lie near answers that other tests ask for (a warm start
+        near an optimum, the optimal boundary values): it runs after every test
+        that does not, since a worker may keep what it was given.
     alone : Case, optional
         What to run instead, with the student's own functions, when a call of
         an isolated test fails inside the reference code standing in for
@@ -133,6 +137,7 @@ class Case:
     budget: float = BUDGET
     limit_factor: float = LIMIT_FACTOR
     compile_allowance: float = COMPILE_ALLOWANCE
+    reveals: bool = False
     alone: object = None
 
     def time_limit(self, reference_seconds):

@@ -89,7 +89,22 @@ def test_no_reference_is_loaded_before_the_tests_of_its_function(notebook, tmp_p
     for called, references in recorder.batches:
         assert not called & loaded, f"{sorted(called & loaded)} tested after their reference was loaded"
         loaded |= references
-    assert len(recorder.batches) == len({t.function if t.isolated else None for t in hidden_tests(notebook)})
+    assert len(recorder.batches) == len({(t.function if t.isolated else None, t.reveals)
+                                         for t in hidden_tests(notebook)})
+
+
+def test_no_test_that_reveals_answers_runs_before_one_that_asks(tmp_path, expected_values):
+    """Zermelo's warm starts lie near optima that the solves of both methods ask for from scratch:
+    the attacker's Gauss-Newton projection of a leaked warm start answered shooting's solve."""
+    notebook = BY_STEM["zermelos_problem"]
+    recorder = CallOrderSandbox()
+    path = tmp_path / notebook.filename
+    nbformat.write(solve_notebook(notebook), path)
+    grade_notebook(notebook, path, recorder)
+    revealing = {t.function for t in hidden_tests(notebook) if t.reveals}
+    assert revealing == {"zermelo_direct_collocation", "zermelo_direct_shooting"}
+    assert [called for called, _ in recorder.batches] == [{"zermelo_direct_collocation"},
+                                                          {"zermelo_direct_shooting"}] * 2
 
 
 CHAINED = [nb for nb in NOTEBOOKS if any(not t.isolated for t in hidden_tests(nb))]

@@ -2,7 +2,8 @@
 
 The boundary-condition tests' arguments are the optimal boundary values, t_f among them: the
 answer of the solve_bvp test. That test runs first (a whole chain's batch precedes the isolated
-ones), so a worker that keeps its arguments has seen none of them when it answers it.
+ones, and these tests ``reveal``), so a worker that keeps its arguments has seen none of them
+when it answers it.
 """
 import numpy as np
 
@@ -117,14 +118,14 @@ TESTS = (
          "The residuals vanish at the optimal boundary values, for several alpha and beta.", 2,
          tuple(Call("free_final_time_double_integrator_bcs", _at_solution(a, b), {"α": a, "β": b})
                for a, b in WEIGHTS),
-         per_call(_vanishes)),
+         per_call(_vanishes), reveals=True),
     Case("free_final_time_double_integrator_bcs", "detect_violations",
          "Each of the five conditions is enforced: boundary values that break one give non-zero residuals.", 2,
          (Call("free_final_time_double_integrator_bcs", _at_solution(*WEIGHTS[1]),
                {"α": WEIGHTS[1][0], "β": WEIGHTS[1][1]}),)
          + tuple(Call("free_final_time_double_integrator_bcs", case, {"α": a, "β": b})
                  for a, b in WEIGHTS[:2] for case in _violations(a, b)),
-         _detection_check),
+         _detection_check, reveals=True),
     Case("free_final_time_double_integrator_bcs", "solve_bvp",
          "solve_bvp with your dynamics and boundary conditions finds the optimal final time and trajectory.",
          4,

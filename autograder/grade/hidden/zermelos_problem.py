@@ -156,14 +156,16 @@ def _shooting(value, setting):
 
 def _solver_test(function, name, what, points, settings, trajectory, warms=None):
     """A test solving each setting; ``warms`` gives per call the warm-start keyword and, when the
-    guess is near an optimum the solver must end at, that optimum's controls."""
+    guess is near an optimum the solver must end at, that optimum's controls (then the test
+    ``reveals``: it runs after every solve, in either method, from scratch)."""
     warms = warms or [({}, None)] * len(settings)
     calls = tuple(Call(function, setting, {"verbose": False, **kwargs})
                   for setting, (kwargs, _) in zip(settings, warms))
     check = _check_all(trajectory)
     starts = [start for _, start in warms]
     return Case(function, name, what, points, calls,
-                lambda outcome: check(_with_settings(outcome, settings, starts)), timeout=90)
+                lambda outcome: check(_with_settings(outcome, settings, starts)), timeout=90,
+                reveals=warms != [({}, None)] * len(settings))
 
 
 def _with_settings(outcome, settings, starts):
