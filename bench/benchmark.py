@@ -14,12 +14,11 @@ Prints, for one complete (solved) submission:
   3. wall time of grading 16 copies with --jobs 1 and with --jobs 2;
   4. peak memory (PSS, and RSS) of the whole process tree while grading one submission, and in
      the fresh container, each in a run of its own (sampling memory slows what it samples: times
-     are measured unsampled, see run()).
+     are measured without memory sampling, see run()).
 
 Usage: .venv/bin/python bench/benchmark.py  (or `make bench`)
 """
 import os
-import resource
 import shutil
 import subprocess
 import sys
@@ -43,23 +42,20 @@ COPIES = 16
 PAIRS = 3
 
 
-def run(command, env=None, sampled=False):
+def run(command, env=None, memory=False):
     """(wall time, CPU time, peak PSS, peak RSS) of a command's process tree, in s and MB.
 
-    Sampling the tree's memory reads every process's smaps_rollup 20 times a second: a quarter
-    of a core, and the lock of each sampled process's memory map (container.TreeSampler), so
-    timings are taken unsampled (no memory figures; CPU time of the descendants waited for) and
-    memory in runs of its own."""
-    started, before = time.perf_counter(), resource.getrusage(resource.RUSAGE_CHILDREN)
+    The tree's CPU time is sampled from /proc/<pid>/stat (the zygote's workers are nobody's
+    waited-for children). Memory only when asked, in runs of their own: reading each process's
+    smaps_rollup 20 times a second takes a quarter of a core and the lock of the sampled
+    process's memory map (container.TreeSampler), which slowed what was timed (peaks read 0)."""
+    started = time.perf_counter()
     process = subprocess.Popen(command, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                                env={**os.environ, **(env or {})})
-    sampler = container.TreeSampler(process) if sampled else None
+    sampler = container.TreeSampler(process, memory=memory)
     if process.wait() != 0:
         raise SystemExit(f"failed: {' '.join(map(str, command))}")
     elapsed = time.perf_counter() - started
-    if sampler is None:
-        after = resource.getrusage(resource.RUSAGE_CHILDREN)
-        return elapsed, after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime, None, None
     sampler.join()
     return (elapsed, sampler.cpu_seconds, *sampler.peak_mb)
 
@@ -120,7 +116,7 @@ def main():
         ratios = ", ".join(f"{pair[1][0]:.1f}/{pair[0][0]:.1f} s" for pair in pairs) if image else ""
         grade = [PYTHON, "-m", "autograder", "grade"]
         single, single_cpu, *_ = run([*grade, str(one.parent), "--out", str(work / "out1"), "--jobs", "1"])
-        *_, pss, rss = run([*grade, str(one.parent), "--out", str(work / "out1m"), "--jobs", "1"], sampled=True)
+        *_, pss, rss = run([*grade, str(one.parent), "--out", str(work / "out1m"), "--jobs", "1"], memory=True)
         serial, *_ = run([*grade, str(many), "--out", str(work / "out16a"), "--jobs", "1"])
         parallel, *_ = run([*grade, str(many), "--out", str(work / "out16b"), "--jobs", "2"])
     finally:
