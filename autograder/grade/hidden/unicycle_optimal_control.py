@@ -37,6 +37,12 @@ POINTWISE = dict(rtol=1e-6, atol=1e-9)
 # Integrations at well-conditioned inputs: odeint at rtol = atol = 1e-6 and fixed-step RK4 with one
 # step per output interval (tests/grader/alternatives) stay well inside these.
 INTEGRATED = dict(rtol=1e-4, atol=1e-6)
+# Where the whole chain's Newton loop stops: below the 1e-5 its noc_trajectories must end within
+# (the residual's first components are that end's errors), and no tighter: Newton's method, which
+# converges quadratically, stops one step earlier than at 1e-9. The reference stops at step 5,
+# |residual| = 3.4e-6, 3.6e-6 from the true extremal and 2.4e-6 from x_T; at 1e-9 it took a sixth
+# step, a sixth of the time of the course's longest test.
+SHOOTING_TOL = 5e-6
 # How far (relative) the residual and Jacobian that a student's newton_step is checked against
 # (reported by the worker, so student-controlled) may be from the accurate ones: fixed-step RK4 with
 # one step per output interval (tests/grader/alternatives) is 17 % off near the shooting guess.
@@ -209,7 +215,7 @@ TESTS = (
          f"{ref.EXTREMAL_DISTANCE:g} of a true extremal (the grader's accurate Newton steps from it converge "
          "there), and your noc_trajectories from it ends at x(T) = xT.", 7,
          (Call("shooting_for_grading", (np.asarray(ref.P0_GUESS, float), float(ref.T_GUESS), X0, XT),
-               {"max_iters": 10, "tol": 1e-9, "T_largest": ref.T_LARGEST, "p_largest": ref.P_LARGEST}),
+               {"max_iters": 10, "tol": SHOOTING_TOL, "T_largest": ref.T_LARGEST, "p_largest": ref.P_LARGEST}),
           Call("noc_trajectories", (X0, Result(0, (0,)), Result(0, (1,))))),
          # A diverging chain stops at its first far step (the driver); correct chains written with
          # Python loops take 15-20 times the reference's time here: the limit leaves them room.
