@@ -232,27 +232,34 @@ def run_tests(notebook, path, tests, sandbox, reference=None, figures=()):
     # A call that failed inside the reference code standing in for the student's other functions
     # (jax.jacfwd through the reference's odeint...) says nothing about the student: that test
     # is run again with the student's own functions (its ``alone`` form, when it has one), where
-    # _own_rerun_allowed says so. The marker is in text the student's code controls.
+    # _own_rerun_allowed says so (the marker is in text the student's code controls): callees
+    # first, so that a caller is judged on its callees' scores after their own reruns. Never once
+    # tests whose arguments hold answers have run (a rerun would come after them).
     failed_inside = [t for t in tests if t.isolated and deps[t.function] and _failed_in_reference(raw[t.key])]
-    again = [t for t in failed_inside if _own_rerun_allowed(t, deps[t.function], scored.values())]
-    for test in failed_inside:
-        if test not in again:
+    revealed = any(reveals for _, reveals in order)
+    for level in sorted({len(deps[t.function]) for t in failed_inside}):
+        candidates = [t for t in failed_inside if len(deps[t.function]) == level]
+        again = [t for t in candidates if not revealed and _own_rerun_allowed(t, deps[t.function], scored.values())]
+        for test in candidates:
+            if test in again:
+                continue
             unpassed = sorted({r.function for r in scored.values() if r.function in deps[test.function]
                                and not r.passed})
+            why_not = ("tests whose arguments hold answers ran before it" if revealed else
+                       f"{', '.join(unpassed)} did not pass {'its' if len(unpassed) == 1 else 'their'} own tests")
             scored[test.key].output += (f"\n(It failed inside the reference's functions standing in for your "
                                         f"{', '.join(deps[test.function])}; it is not graded with your own, as "
-                                        f"{', '.join(unpassed)} did not pass {'its' if len(unpassed) == 1 else 'their'}"
-                                        " own tests.)")
-    if again:
-        [rerun_why] = _reasons([[]], sandbox.reference_sent)
-        [rerun] = sandbox.run_batches(student, [batch([t.alone or t for t in again], [])], until)
-        withheld |= {t.key for t in again} if rerun_why else set()
-        for test, results in zip(again, rerun.cases):
-            raw[test.key] = results = shown(results, rerun_why)
-            scored[test.key] = score(test, results, test.alone or test)
-            scored[test.key].output += (f"\n(Graded with your own {', '.join(deps[test.function])}: with the "
-                                        "reference's in their place, your function failed inside them, which is no "
-                                        "fault of yours.)")
+                                        f"{why_not}.)")
+        if again:
+            [rerun_why] = _reasons([[]], sandbox.reference_sent)
+            [rerun] = sandbox.run_batches(student, [batch([t.alone or t for t in again], [])], until)
+            withheld |= {t.key for t in again} if rerun_why else set()
+            for test, results in zip(again, rerun.cases):
+                raw[test.key] = results = shown(results, rerun_why)
+                scored[test.key] = score(test, results, test.alone or test)
+                scored[test.key].output += (f"\n(Graded with your own {', '.join(deps[test.function])}: with the "
+                                            "reference's in their place, your function failed inside them, which is "
+                                            "no fault of yours.)")
     for result in scored.values():
         if result.function == WHOLE_CHAIN and not result.passed:
             result.output += "\n" + _chain_hint(scored.values())

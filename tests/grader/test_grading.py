@@ -5,6 +5,9 @@ Each submission of ``recorded.VARIANTS`` is graded here in the sandbox; ``test_r
 the same ones from a recording, in seconds. The live grading here records as it goes: a notebook
 whose every variant it graded gets its recording written, so the replay after it records nothing.
 """
+import dataclasses
+import json
+
 import nbformat
 import pytest
 
@@ -15,7 +18,7 @@ from autograder.grade.runner import NotebookReference, grade_notebook
 from autograder.sandbox.batches import BatchResult, CallResult
 from autograder.sandbox.session import Sandbox
 from autograder.testing.reference import MissingExpected, NoReference
-from autograder.testing.run import run_tests
+from autograder.testing.run import IN_REFERENCE, _case, run_tests
 from recorded import (ALTERNATIVE_FILES, ALTERNATIVES, VARIANTS, RecordingSandbox, alternative,
                       alternative_files, grade_variant, verdict, write_recording)
 
@@ -133,3 +136,65 @@ def test_a_missing_expected_value_is_the_graders_error_never_computed_here(tmp_p
         NotebookReference(notebook)
     with pytest.raises(MissingExpected, match="no expected value for call 0 of extremal_curve::grid"):
         run_tests(notebook, path, hidden_tests(notebook), CallOrderSandbox(CallResult("ok", 1.0)), NoReference())
+
+
+class FailingInsideSandbox:
+    """Answers every call with the reference's value, except those of ``failing``, which fail
+    "inside the reference code" whenever the batch carries reference code (as jax.jacfwd through
+    the reference's odeint does, or a student faking it); records each run_batches call's tests."""
+
+    def __init__(self, notebook, tests, failing):
+        self.reference, self.failing, self.reference_sent, self.calls = NotebookReference(notebook), failing, set(), []
+        self.by_calls = {json.dumps(_case(t, self.reference)["calls"], sort_keys=True): t
+                         for test in tests for t in ((test, test.alone) if test.alone else (test,))}
+
+    def run_batches(self, student, batches, until=None):
+        results = []
+        self.calls.append([])
+        for batch in batches:
+            cases = []
+            for case in batch["cases"]:
+                test = self.by_calls[json.dumps(case["calls"], sort_keys=True)]
+                self.calls[-1].append(test.key)
+                if test.function in self.failing and batch["reference"]:
+                    cases.append([CallResult("error", message=f"ValueError: x ({IN_REFERENCE})", raised="ValueError",
+                                             where=f"{IN_REFERENCE} standing in for your other functions, called "
+                                                   "from cell 1, line 1")] * len(case["calls"]))
+                elif test.alone is None and test.isolated:
+                    expected = self.reference.expected(test)
+                    cases.append([CallResult("ok", expected[i]) for i in range(len(case["calls"]))])
+                else:  # the whole chain, newton_step: not needed here
+                    cases.append([CallResult("error", message="ValueError: no", raised="ValueError")]
+                                 * len(case["calls"]))
+            results.append(BatchResult(cases=cases))
+        return results
+
+
+def _graded_failing_inside(tmp_path, tests, failing):
+    notebook = BY_STEM["unicycle_optimal_control"]
+    path = tmp_path / notebook.filename
+    nbformat.write(solve_notebook(notebook), path)
+    sandbox = FailingInsideSandbox(notebook, tests, failing)
+    result = run_tests(notebook, path, tests, sandbox, sandbox.reference)
+    return {t.name.split("::", 1)[1]: t for t in result.tests}, sandbox.calls
+
+
+def test_a_callers_rerun_is_judged_after_its_callees_reruns(tmp_path, expected_values):
+    """noc_trajectories and boundary_residual both fail inside the reference code: the first is
+    rerun with the student's own functions and passes, so the second, which calls it, is rerun too."""
+    failing = {"noc_trajectories", "boundary_residual"}
+    tests = hidden_tests(BY_STEM["unicycle_optimal_control"])
+    graded, calls = _graded_failing_inside(tmp_path, tests, failing)
+    for function in failing:
+        assert graded[f"{function}::values"].passed and "Graded with your own" in graded[f"{function}::values"].output
+    assert calls[1:] == [["noc_trajectories::values"], ["boundary_residual::values"]]
+
+
+def test_no_rerun_after_tests_whose_arguments_hold_answers(tmp_path, expected_values):
+    """A rerun is a batch after every batch of the first run: in a notebook with tests that reveal
+    answers, it would come after them."""
+    tests = [dataclasses.replace(t, reveals=True) if t.key == "hamiltonian::values" else t
+             for t in hidden_tests(BY_STEM["unicycle_optimal_control"])]
+    graded, calls = _graded_failing_inside(tmp_path, tests, {"noc_trajectories"})
+    assert len(calls) == 1 and graded["noc_trajectories::values"].score == 0
+    assert "as tests whose arguments hold answers ran before it" in graded["noc_trajectories::values"].output
