@@ -92,7 +92,6 @@ class LocalRunner:
         batches : list of dict
             Each ``cases`` (and ``reference``, ``from_reference``, ``given``, which must be empty:
             the self-check has no reference).
-
         until : float, optional
             The notebook's deadline (``time.monotonic``,
             :func:`autograder.sandbox.batches.notebook_deadline`): the same for every call that grades

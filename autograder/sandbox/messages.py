@@ -235,8 +235,6 @@ def expect(message, event):
     return message
 
 
-
-
 def _check(message, kind, name):
     problem = _problem(message, kind)
     if problem:

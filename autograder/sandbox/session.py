@@ -699,7 +699,6 @@ class Sandbox:
         batches : list of dict
             Each the keyword arguments of :meth:`run`: ``cases``, ``reference``,
             ``from_reference`` and ``given``.
-
         until : float, optional
             The notebook's deadline (``time.monotonic``,
             :func:`autograder.sandbox.batches.notebook_deadline`): the same for every call that grades

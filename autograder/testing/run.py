@@ -141,16 +141,15 @@ def _reasons(batches, sent):
     return reasons
 
 
-def _own_rerun_allowed(test, deps, scored):
-    """Whether a test that failed inside the reference code is run again with the student's own
-    functions. Its ``alone`` form's check trusts only what it recomputes; the same test, compared
-    with the reference's values, only when every function it calls passed its own tests: else a
+def _callees_not_passed(deps, scored):
+    """Of the functions a test calls (``deps``), those that failed one of their own tests (all of
+    them when none has a test). A test that failed inside the reference code is run again with
+    the student's own functions by its ``alone`` form (whose check trusts only what it
+    recomputes) or, compared with the reference's values, only when this is empty: else a
     student could fake the failure (its words are theirs) and have a compensating pair graded
     (a noc_ode with the wrong sign, undone in noc_trajectories)."""
-    if test.alone is not None:
-        return True
     own = [r for r in scored if r.function in deps]
-    return bool(own) and all(r.passed for r in own)
+    return sorted({r.function for r in own if not r.passed}) if own else sorted(deps)
 
 
 def run_tests(notebook, path, tests, sandbox, reference=None, figures=()):
@@ -202,8 +201,8 @@ def run_tests(notebook, path, tests, sandbox, reference=None, figures=()):
     # errors are shown in full, withheld.py), then callees before callers: the reference of a
     # function reaches the worker (and the submission's compilation cache) only after that
     # function's own tests.
-    deps = {t.function: sorted(reference.dependencies(t.function)) if t.isolated else [] for t in tests}
-    order = sorted(groups, key=lambda g: (g[1], g[0] is not None, bool(deps.get(g[0])), len(deps.get(g[0], []))))
+    deps = {f: sorted(reference.dependencies(f)) if f else [] for f, _ in groups}
+    order = sorted(groups, key=lambda g: (g[1], g[0] is not None, bool(deps[g[0]]), len(deps[g[0]])))
 
     def batch(tests, from_reference):
         return {"cases": [_case(t, reference) for t in tests], "reference": reference.chunks(from_reference),
@@ -213,8 +212,8 @@ def run_tests(notebook, path, tests, sandbox, reference=None, figures=()):
     def shown(results, why):
         return withhold(results, why) if why else results
 
-    batches = [batch(groups[g], deps.get(g[0], [])) for g in order]
-    why = dict(zip(order, _reasons([deps.get(g[0], []) for g in order], sandbox.reference_sent)))
+    batches = [batch(groups[g], deps[g[0]]) for g in order]
+    why = dict(zip(order, _reasons([deps[g[0]] for g in order], sandbox.reference_sent)))
     until = notebook_deadline()  # one for both runs: the rerun below gets no time of its own
     ran = sandbox.run_batches(student, batches, until)
     raw = {test.key: shown(results, why[f]) for f, done in zip(order, ran)
@@ -232,21 +231,21 @@ def run_tests(notebook, path, tests, sandbox, reference=None, figures=()):
     # A call that failed inside the reference code standing in for the student's other functions
     # (jax.jacfwd through the reference's odeint...) says nothing about the student: that test
     # is run again with the student's own functions (its ``alone`` form, when it has one), where
-    # _own_rerun_allowed says so (the marker is in text the student's code controls): callees
+    # _callees_not_passed allows it (the marker is in text the student's code controls): callees
     # first, so that a caller is judged on its callees' scores after their own reruns. Never once
     # tests whose arguments hold answers have run (a rerun would come after them).
     failed_inside = [t for t in tests if t.isolated and deps[t.function] and _failed_in_reference(raw[t.key])]
     revealed = any(reveals for _, reveals in order)
     for level in sorted({len(deps[t.function]) for t in failed_inside}):
         candidates = [t for t in failed_inside if len(deps[t.function]) == level]
-        again = [t for t in candidates if not revealed and _own_rerun_allowed(t, deps[t.function], scored.values())]
+        unpassed = {t.key: _callees_not_passed(deps[t.function], scored.values()) for t in candidates}
+        again = [t for t in candidates if not revealed and (t.alone is not None or not unpassed[t.key])]
         for test in candidates:
             if test in again:
                 continue
-            unpassed = sorted({r.function for r in scored.values() if r.function in deps[test.function]
-                               and not r.passed})
+            failing = unpassed[test.key]
             why_not = ("tests whose arguments hold answers ran before it" if revealed else
-                       f"{', '.join(unpassed)} did not pass {'its' if len(unpassed) == 1 else 'their'} own tests")
+                       f"{', '.join(failing)} did not pass {'its' if len(failing) == 1 else 'their'} own tests")
             scored[test.key].output += (f"\n(It failed inside the reference's functions standing in for your "
                                         f"{', '.join(deps[test.function])}; it is not graded with your own, as "
                                         f"{why_not}.)")

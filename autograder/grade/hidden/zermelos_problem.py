@@ -158,6 +158,7 @@ def _solver_test(function, name, what, points, settings, trajectory, warms=None)
     """A test solving each setting; ``warms`` gives per call the warm-start keyword and, when the
     guess is near an optimum the solver must end at, that optimum's controls (then the test
     ``reveals``: it runs after every solve, in either method, from scratch)."""
+    reveals = warms is not None
     warms = warms or [({}, None)] * len(settings)
     calls = tuple(Call(function, setting, {"verbose": False, **kwargs})
                   for setting, (kwargs, _) in zip(settings, warms))
@@ -165,7 +166,7 @@ def _solver_test(function, name, what, points, settings, trajectory, warms=None)
     starts = [start for _, start in warms]
     return Case(function, name, what, points, calls,
                 lambda outcome: check(_with_settings(outcome, settings, starts)), timeout=90,
-                reveals=warms != [({}, None)] * len(settings))
+                reveals=reveals)
 
 
 def _with_settings(outcome, settings, starts):
